@@ -1,0 +1,3 @@
+from granimpact.cli import main
+
+raise SystemExit(main())
