@@ -19,6 +19,7 @@ from granimpact.errors import InputError
 # Modules whose ``register(subparsers)`` adds subcommands, in help order.
 _COMMAND_MODULES = (
     "simulate._cli",
+    "tracking._cli",
 )
 
 

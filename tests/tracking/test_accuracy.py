@@ -1,0 +1,73 @@
+"""Accuracy against rendered footage with a known path (the targets of the tracking docs)."""
+
+import numpy as np
+import pytest
+
+from tracking import render_drop, track_frames
+
+
+def _impact_tolerance(truth):
+    """Half a frame, or one pixel of surface at the impact speed, whichever is longer."""
+    v_px_per_frame = truth.attrs["v0_m_s"] / truth.attrs["m_per_px"] / truth.attrs["fps"]
+    return max(0.5, 1.0 / v_px_per_frame)
+
+
+def test_clean_footage_centre_within_0_1_px(small, centre_rms):
+    frames, truth = render_drop(small, grains=False, ejecta=0)
+    r = track_frames(frames, fps=small.fps, surface_y_px=truth.attrs["surface_y_px"])
+    assert r.ok, r.reason
+    d = r.trajectory.data
+    assert d["found"].all()
+    assert centre_rms(d, truth) <= 0.1
+    # scale from the projectile's own diameter
+    assert r.meta["m_per_px"] == pytest.approx(truth.attrs["m_per_px"], rel=0.003)
+
+
+@pytest.mark.parametrize("case", ["grains_dark", "grains_bright"])
+def test_among_grains_ejecta_and_closing_crater(case, request, small, centre_rms):
+    frames, truth = request.getfixturevalue(case)
+    r = track_frames(frames, fps=small.fps)
+    assert r.ok, r.reason
+    d, m = r.trajectory.data, r.meta
+    in_view = truth["in_view"].to_numpy()
+    assert d["found"].to_numpy()[in_view].mean() >= 0.99
+    # frames where the disk is cut by the top edge are among those tracked
+    edge = truth["at_edge"].to_numpy() & in_view
+    assert edge.sum() >= 2 and d["found"].to_numpy()[edge].all()
+    assert centre_rms(d, truth) <= 0.15
+    assert m["v0_m_s"] == pytest.approx(truth.attrs["v0_m_s"], rel=0.005)
+    assert abs(m["impact_frame"] - truth.attrs["impact_frame"]) <= _impact_tolerance(truth)
+    assert m["m_per_px"] == pytest.approx(truth.attrs["m_per_px"], rel=0.003)
+    assert m["g_fit_m_s2"] == pytest.approx(9.81, rel=0.05)
+    assert m["polarity"] == ("dark" if case == "grains_dark" else "bright")
+    # depth of the bottom below the true surface, against the known path
+    ok = d["found"].to_numpy() & ~truth["at_edge"].to_numpy()
+    err_m = d["y_m"].to_numpy()[ok] - truth["y_m"].to_numpy()[ok]
+    assert np.sqrt(np.mean(err_m**2)) < 1.0 * truth.attrs["m_per_px"]
+
+
+def test_blur_noise_compression_within_0_3_px(defects, small, centre_rms):
+    frames, truth = defects
+    r = track_frames(frames, fps=small.fps)
+    assert r.ok, r.reason
+    d = r.trajectory.data
+    assert d["found"].to_numpy()[truth["in_view"].to_numpy()].mean() >= 0.99
+    assert centre_rms(d, truth) <= 0.3
+    assert r.meta["v0_m_s"] == pytest.approx(truth.attrs["v0_m_s"], rel=0.005)
+    assert abs(r.meta["impact_frame"] - truth.attrs["impact_frame"]) <= _impact_tolerance(truth)
+    assert r.meta["m_per_px"] == pytest.approx(truth.attrs["m_per_px"], rel=0.003)
+
+
+def test_deceleration_after_impact_is_the_papers(grains_bright, small):
+    """v and a from Savitzky-Golay follow a = alpha v0 g after impact, g before."""
+    frames, truth = grains_bright
+    r = track_frames(frames, fps=small.fps, savgol_window=21)
+    d = r.trajectory.data
+    t = d["t_s"].to_numpy()
+    post = (t > 0.015) & (t < 0.07)
+    pre = (t < -0.008) & (t > -0.025)
+    a_true = -small.deceleration_m_s2
+    assert np.nanmedian(d["a_m_s2"][post]) == pytest.approx(a_true, rel=0.1)
+    assert np.nanmedian(d["a_m_s2"][pre]) == pytest.approx(9.81, rel=0.1)
+    v_true = small.velocity_m_s(t[post])
+    assert np.nanmax(np.abs(d["v_m_s"].to_numpy()[post] - v_true)) < 0.03

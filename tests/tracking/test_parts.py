@@ -1,0 +1,112 @@
+"""The pieces on analytic cases: refinement, surface, free-fall fit, derivatives."""
+
+import numpy as np
+import pytest
+
+from tracking import (
+    find_surface,
+    fit_free_fall,
+    refine_disk,
+    render_drop,
+    savgol_derivatives,
+    scale_from_radii,
+)
+from tracking.artificial import _draw_projectile
+
+
+def _disk_image(x, y, r, *, shape=(90, 100), inside=40.0, outside=200.0):
+    img = np.full(shape, outside, np.float32)
+    _draw_projectile(img, x, y, r, inside)
+    return img
+
+
+@pytest.mark.parametrize("x,y", [(50.0, 40.0), (47.31, 44.77), (52.5, 38.25)])
+def test_refine_pixel_convention_and_subpixel(x, y):
+    """A disk centred on pixel (row i, column j) is found at x = j, y = i; offsets too."""
+    img = _disk_image(x, y, 17.3)
+    ref = refine_disk(img, round(x) + 0.8, round(y) - 0.7, 17.0, min_contrast=20)
+    assert ref.x == pytest.approx(x, abs=0.01)
+    assert ref.y == pytest.approx(y, abs=0.01)
+    assert ref.radius == pytest.approx(17.3, abs=0.02)
+
+
+def test_refine_ignores_one_sided_surroundings():
+    """Surroundings bright on one side and nearly the projectile's tone on the other.
+
+    A plain centre of mass would be pulled by ~R/4 toward the bright side; the
+    coverage map is normalised per direction, so the centre stays.
+    """
+    x, y = 50.37, 44.61
+    yy, xx = np.mgrid[0:90, 0:100]
+    img = np.where(xx > x, 250.0, 5.0).astype(np.float32)
+    _draw_projectile(img, x, y, 17.3, 60.0)
+    ref = refine_disk(img, 50.0, 45.0, 17.3, min_contrast=20)
+    assert ref.x == pytest.approx(x, abs=0.03)
+    assert ref.y == pytest.approx(y, abs=0.03)
+
+
+def test_refine_disk_cut_by_the_frame_edge():
+    img = _disk_image(50.2, 10.4, 17.3)  # top 7 px of the disk outside the frame
+    ref = refine_disk(img, 51.0, 11.0, 17.3, min_contrast=20)
+    assert ref.in_frame_frac < 1
+    assert np.hypot(ref.x - 50.2, ref.y - 10.4) < 0.1
+
+
+def test_surface_of_rendered_bed():
+    frames, truth = render_drop(n_frames=1, width_px=300, height_px=200, px_per_cm=10,
+                                surface_y_px=90, x_px=150, t_first_s=-0.2, ejecta=0)
+    s = find_surface(frames[0].astype(np.float32))
+    assert s.ok
+    assert s.y_px == pytest.approx(truth.attrs["surface_y_px"], abs=1.0)
+
+
+def test_surface_missing_is_a_false_result():
+    s = find_surface(np.full((100, 120), 128, np.float32))
+    assert not s and "surface" in s.reason
+
+
+def test_free_fall_fit_recovers_impact_v0_and_g():
+    fps, mpp, g, v0 = 2000.0, 5e-4, 9.81, 2.0
+    k0 = 40.37
+    k = np.arange(0, 60)
+    t = (k - k0) / fps
+    surface = 200.0
+    bottom = surface + (v0 * t + 0.5 * g * t**2) / mpp
+    bottom = np.where(t < 0, bottom, surface + v0 * t / mpp)  # in the bed: anything
+    rng = np.random.default_rng(1)
+    ff = fit_free_fall(k, bottom + rng.normal(0, 0.05, len(k)), surface_y_px=surface)
+    assert ff
+    assert ff.impact_frame == pytest.approx(k0, abs=0.05)
+    assert ff.v0_px_per_frame * mpp * fps == pytest.approx(v0, rel=0.002)
+    assert ff.g_px_per_frame2 * mpp * fps**2 == pytest.approx(g, rel=0.03)
+    assert 0 < ff.v0_px_per_frame_err < 0.01
+
+
+def test_free_fall_fails_when_the_bed_is_never_reached():
+    k = np.arange(30)
+    ff = fit_free_fall(k, 50 + 2.0 * k, surface_y_px=300.0)
+    assert not ff and "never reaches the bed" in ff.reason
+
+
+def test_savgol_does_not_smooth_across_impact():
+    fps = 1000.0
+    t = (np.arange(-40, 80) + 0.3) / fps
+    v0, a = 2.0, -15.0
+    y = np.where(t < 0, v0 * t + 0.5 * 9.81 * t**2, v0 * t + 0.5 * a * t**2)
+    v, acc = savgol_derivatives(t, y, window=15)
+    assert np.allclose(acc[t < 0], 9.81, atol=1e-6)
+    assert np.allclose(acc[t >= 0], a, atol=1e-6)
+    assert np.allclose(v, np.where(t < 0, v0 + 9.81 * t, v0 + a * t), atol=1e-8)
+    # a gap splits the run; too short a run is left NaN, never filled
+    y2 = y.copy()
+    y2[60:63] = np.nan
+    y2[64:67] = np.nan
+    v2, _ = savgol_derivatives(t, y2, window=15)
+    assert np.isnan(v2[60:67]).all()
+
+
+def test_scale_from_radii():
+    s = scale_from_radii([20.0, 20.1, 19.9], diameter_m=0.04)
+    assert s.m_per_px == pytest.approx(0.001)
+    s = scale_from_radii([20.0], diameter_m=0.04, px_per_cm=10.0)
+    assert s.m_per_px == pytest.approx(0.001) and s.source == "px_per_cm"

@@ -1,0 +1,85 @@
+"""Annotated footage: what the tracker saw, frame by frame.
+
+:func:`write_overlay` decodes the footage again and draws, on each frame, the
+detected circle and centre (green when found, nothing when not), the initial
+bed surface (a dashed red line) and the depth and time (text), into an MJPG
+AVI. It is a check for the eye, not a measurement.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from granimpact._io import atomic_path
+from granimpact.errors import InputError
+
+
+def write_overlay(source, result, path, *, fps=30.0):
+    """Write the footage with the tracking drawn on it.
+
+    Parameters
+    ----------
+    source : str, Path or ndarray
+        The footage that was tracked (as given to :func:`tracking.track_video`).
+    result : TrackResult
+        Its tracking result.
+    path : str or Path
+        Output video (``.avi``, MJPG).
+    fps : float
+        Playback rate written in the file.
+
+    Returns
+    -------
+    Path
+    """
+    import cv2
+
+    from tracking.frames import open_frames
+
+    src = open_frames(source)
+    pos = result.positions
+    if pos is None or len(pos) == 0:
+        raise InputError(f"{result.name}: nothing was tracked, so there is nothing to overlay.")
+    meta = result.meta
+    traj = result.trajectory.data if result.trajectory is not None else None
+    radius = float(meta.get("radius_px", np.nanmedian(pos["radius_px"])))
+    surface = meta.get("surface_y_px")
+    h, w = src.shape
+    path = Path(path)
+    by_frame = pos.set_index("frame")
+    depth = traj.set_index("frame") if traj is not None else None
+    with atomic_path(path) as tmp:
+        vw = cv2.VideoWriter(str(tmp), cv2.VideoWriter_fourcc(*"MJPG"), float(fps), (w, h))
+        if not vw.isOpened():
+            raise InputError(f"{path}: OpenCV cannot write an MJPG video here.")
+        shift = 4
+        f = 1 << shift
+        for k, frame in src:
+            lo, hi = np.percentile(frame[::4, ::4], [0.5, 99.5])
+            img = np.clip((frame - lo) * (255.0 / max(hi - lo, 1.0)), 0, 255).astype(np.uint8)
+            img = cv2.cvtColor(img, cv2.COLOR_GRAY2BGR)
+            if surface is not None:
+                ys = int(round(surface))
+                for x0 in range(0, w, 16):
+                    cv2.line(img, (x0, ys), (min(x0 + 8, w - 1), ys), (0, 0, 255), 1)
+            if k in by_frame.index:
+                row = by_frame.loc[k]
+                if bool(row["found"]):
+                    cx, cy = float(row["x_px"]), float(row["y_px"])
+                    c = (int(round(cx * f)), int(round(cy * f)))
+                    cv2.circle(img, c, int(round(radius * f)), (0, 255, 0), 1, cv2.LINE_AA, shift)
+                    cv2.drawMarker(img, (int(round(cx)), int(round(cy))), (0, 255, 0),
+                                   cv2.MARKER_CROSS, 7, 1)
+                label = f"frame {k} {row['flag']}"
+                if depth is not None and k in depth.index:
+                    d = depth.loc[k]
+                    label += f"  t={d['t_s'] * 1000:+.1f} ms"
+                    if np.isfinite(d["y_m"]):
+                        label += f"  y={d['y_m'] * 100:.2f} cm"
+                cv2.putText(img, label, (6, 16), cv2.FONT_HERSHEY_SIMPLEX, 0.45,
+                            (0, 255, 255), 1, cv2.LINE_AA)
+            vw.write(img)
+        vw.release()
+    return path

@@ -1,0 +1,248 @@
+"""Sub-pixel centre of the projectile: trackpy's centre of mass on a coverage map.
+
+A centre of mass of raw intensities is pulled toward whatever surrounds the
+projectile: among black and grey grains the surroundings differ from side to
+side, and a bright gap on one side drags the centroid by a sizeable fraction
+of a pixel. :func:`refine_disk` therefore turns the window around the coarse
+position into a *coverage map* first, then lets trackpy
+(:func:`trackpy.refine.center_of_mass.refine_com_arr`, the Crocker-Grier
+centroid the paper used) find its centre of mass.
+
+Notes
+-----
+Along each of ``n_bins`` directions from the current centre, the projectile's
+level :math:`I_p` is measured just inside its edge and the surroundings'
+level :math:`I_o` just outside. A pixel of the edge band whose intensity is
+:math:`I` is covered by the projectile to the fraction
+
+.. math::
+
+    m = \\frac{I - I_o}{I_p - I_o}, \\quad 0 \\le m \\le 1,
+
+whatever the grain beside it (black, grey or a bright gap), because a pixel on
+a sharp edge, or a motion-blurred one, mixes the two levels linearly. Inside
+the band the map is 1, outside it 0. The map's centroid is the disk's centre,
+and its sum the disk's area, :math:`\\pi R^2`, which gives the radius (the
+calibration) independently of blur. Directions where the edge has no contrast
+(a dark projectile against a black grain) and pixels outside the image carry
+no information: there the map holds the model disk at the current centre, a
+neutral value, and the estimate is iterated until it moves less than 0.005 px.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+_TWO_PI = 2.0 * np.pi
+
+
+@dataclass(frozen=True)
+class Refined:
+    """A refined centre.
+
+    Attributes
+    ----------
+    x, y : float
+        Centre, px (pixel (row i, column j) has its centre at x = j, y = i).
+    radius : float
+        Radius from the area of the coverage map, px.
+    contrast_frac : float
+        Fraction of the edge band that is in the image and has usable contrast
+        (1 for a disk fully in view against any distinct surroundings).
+    in_frame_frac : float
+        Fraction of the edge band inside the image.
+    iterations : int
+    """
+
+    x: float
+    y: float
+    radius: float
+    contrast_frac: float
+    in_frame_frac: float
+    iterations: int
+
+
+class _Ring:
+    """Pixels of a window near a circle's edge, set up once per refinement."""
+
+    def __init__(self, n, cx, cy, radius, blur, valid):
+        idx = np.arange(n, dtype=np.float64)
+        r0 = np.hypot(idx[None, :] - cx, idx[:, None] - cy)
+        self.cx0, self.cy0 = cx, cy
+        self.lo = radius - _IN - blur - 2.5 - _SLACK
+        self.hi = radius + _OUT + blur + _OUT_W + _SLACK
+        self.interior = (r0 <= self.lo).astype(np.float64)
+        self.n_invalid_interior = int(((r0 <= self.lo) & ~valid).sum())
+        sel = np.flatnonzero(((r0 > self.lo) & (r0 < self.hi)).ravel())
+        self.flat = sel
+        self.x = (sel % n).astype(np.float64)
+        self.y = (sel // n).astype(np.float64)
+        self.valid = valid.ravel()[sel]
+
+
+_SLACK = 1.5
+# edge band: from _IN px inside the radius to _OUT px outside (plus the blur); the
+# surroundings' level is sampled in the _OUT_W px beyond it
+_IN, _OUT, _OUT_W = 2.5, 1.5, 1.5
+
+
+def coverage_map(win, valid, cx, cy, radius, *, blur=0.0, min_contrast=10.0, n_bins=48,
+                 ring=None):
+    """Coverage of each window pixel by a disk centred near (cx, cy) (window coordinates).
+
+    Parameters
+    ----------
+    win : ndarray, shape (n, n), float32
+        Window of the frame.
+    valid : ndarray of bool, shape (n, n)
+        Pixels inside the frame.
+    cx, cy : float
+        Current centre estimate, window pixels.
+    radius : float
+        Disk radius, px.
+    blur : float
+        Extra half-width of the edge band, px (half the motion-blur length).
+    min_contrast : float
+        Smallest usable difference between the projectile and its
+        surroundings along a direction, grey levels.
+    n_bins : int
+        Number of directions.
+
+    Returns
+    -------
+    m : ndarray, shape (n, n), float64
+        Coverage, 0 to 1.
+    contrast_frac, in_frame_frac : float
+    """
+    n = win.shape[0]
+    if ring is None or np.hypot(cx - ring.cx0, cy - ring.cy0) > _SLACK:
+        ring = _Ring(n, cx, cy, radius, blur, valid)
+    vals = win.ravel()[ring.flat]
+    ok = ring.valid
+    dx = ring.x - cx
+    dy = ring.y - cy
+    r = np.sqrt(dx * dx + dy * dy)
+    b = np.minimum(((np.arctan2(dy, dx) + np.pi) * (n_bins / _TWO_PI)).astype(np.intp),
+                   n_bins - 1)
+    r_in = radius - _IN - blur
+    r_out = radius + _OUT + blur
+    inner = ok & (r > r_in - 2.5) & (r <= r_in)
+    outer = ok & (r >= r_out) & (r < r_out + _OUT_W)
+    band = (r > r_in) & (r < r_out)
+
+    def bin_mean(sel):
+        bs = b[sel]
+        cnt = np.bincount(bs, minlength=n_bins)
+        tot = np.bincount(bs, weights=vals[sel], minlength=n_bins)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return tot / cnt, cnt
+
+    ip, cnt_i = bin_mean(inner)
+    io, cnt_o = bin_mean(outer)
+    missing = cnt_i == 0
+    if np.any(missing) and not np.all(missing):
+        # a direction without inner samples (the interior out of the frame) borrows
+        # the projectile's level from the others
+        ip[missing] = np.median(ip[~missing])
+    contrast = ip - io
+    good_bin = (cnt_o > 0) & np.isfinite(contrast) & (np.abs(contrast) >= min_contrast)
+
+    mr = (r <= r_in).astype(np.float64)
+    band_good = band & ok & good_bin[b]
+    bb = b[band_good]
+    mr[band_good] = np.clip((vals[band_good] - io[bb]) / contrast[bb], 0.0, 1.0)
+    fill = band & ~band_good
+    mr[fill] = np.clip(radius - r[fill] + 0.5, 0.0, 1.0)
+    m = ring.interior.copy()
+    m.ravel()[ring.flat] = mr
+    n_band = max(int(band.sum()), 1)
+    # share of the map's mass that follows the estimate (model fill, interior outside the
+    # frame): the fixed-point iteration contracts by this factor, which the caller undoes
+    follow = float(mr[fill].sum())
+    if ring.n_invalid_interior:
+        follow += ring.n_invalid_interior
+    rho = follow / max(float(m.sum()), 1.0)
+    return m, float(band_good.sum()) / n_band, float((band & ok).sum()) / n_band, ring, rho
+
+
+def refine_disk(frame, x, y, radius, *, blur=0.0, min_contrast=10.0, n_bins=48,
+                max_iterations=8, tol=0.01):
+    """Sub-pixel centre and area radius of a disk near (x, y).
+
+    Parameters
+    ----------
+    frame : ndarray, shape (H, W), float32
+        The frame, grey levels.
+    x, y : float
+        Coarse centre, px.
+    radius : float
+        Expected radius, px.
+    blur : float
+        Half the motion-blur length, px (widens the edge band).
+    min_contrast : float
+        Smallest usable edge contrast, grey levels.
+    n_bins : int
+        Directions around the edge.
+    max_iterations : int
+    tol : float
+        Stop when the centre moves less than this, px.
+
+    Returns
+    -------
+    Refined or None
+        None when the window lies outside the frame.
+
+    Notes
+    -----
+    See the module's notes. The centroid is computed by
+    :func:`trackpy.refine.center_of_mass.refine_com_arr` on the coverage map,
+    with a mask that holds the whole edge band.
+    """
+    from trackpy.refine.center_of_mass import refine_com_arr
+
+    h, w = frame.shape
+    half = int(np.ceil(radius + blur + 8.0))
+    ix, iy = int(round(x)), int(round(y))
+    x0, y0 = ix - half, iy - half
+    n = 2 * half + 1
+    cx0, cy0 = max(x0, 0), max(y0, 0)
+    cx1, cy1 = min(x0 + n, w), min(y0 + n, h)
+    if cx1 <= cx0 or cy1 <= cy0:
+        return None
+    if (cx0, cy0, cx1, cy1) == (x0, y0, x0 + n, y0 + n):
+        win = frame[y0:y0 + n, x0:x0 + n]
+        valid = np.ones((n, n), bool)
+    else:
+        win = np.zeros((n, n), np.float32)
+        valid = np.zeros((n, n), bool)
+        win[cy0 - y0:cy1 - y0, cx0 - x0:cx1 - x0] = frame[cy0:cy1, cx0:cx1]
+        valid[cy0 - y0:cy1 - y0, cx0 - x0:cx1 - x0] = True
+    cx, cy = float(x - x0), float(y - y0)
+    mask_radius = int(np.ceil(radius + blur + 4.0))
+    ring = None
+    iterations = 0
+    for it in range(1, max_iterations + 1):
+        iterations = it
+        m, cfrac, vfrac, ring, rho = coverage_map(win, valid, cx, cy, radius, blur=blur,
+                                                  min_contrast=min_contrast, n_bins=n_bins,
+                                                  ring=ring)
+        res = refine_com_arr(m, m, mask_radius, np.array([[cy, cx]]), max_iterations=10,
+                             engine="numba", characterize=False)
+        ny, nx = float(res[0, 0]), float(res[0, 1])
+        if not (np.isfinite(nx) and np.isfinite(ny)):
+            return None
+        # the part of the map that follows the estimate makes the iteration contract by
+        # rho toward the answer; stepping 1 / (1 - rho) times as far lands on it
+        gain = 1.0 / (1.0 - min(rho, 0.8))
+        nx, ny = cx + gain * (nx - cx), cy + gain * (ny - cy)
+        moved = np.hypot(nx - cx, ny - cy)
+        cx, cy = nx, ny
+        if abs(cx - half) > half - mask_radius - 1 or abs(cy - half) > half - mask_radius - 1:
+            break  # drifted to the window's border: stop, the caller judges
+        if moved < tol:
+            break
+    area_r = float(np.sqrt(m.sum() / np.pi))
+    return Refined(x=cx + x0, y=cy + y0, radius=area_r, contrast_frac=cfrac,
+                   in_frame_frac=vfrac, iterations=iterations)
