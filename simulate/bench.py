@@ -1,0 +1,87 @@
+"""The simulator's speed on the paper bed with a moving projectile."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+
+from granimpact.errors import InputError
+
+#: The prepared paper bed shipped with the repository.
+SAMPLE_BED = Path(__file__).resolve().parent.parent / "sample_data" / "paper_bed.npz"
+
+
+def _bed_arrays(preset, grains):
+    from simulate.bed import Bed, prepare_bed
+
+    pre = preset
+    if pre.name == "paper" and SAMPLE_BED.exists():
+        bed = Bed.load(SAMPLE_BED)
+    else:
+        bed = prepare_bed(pre.bed, model=pre.model, settle_cfg=pre.settle)
+    x, y, r, m, width = bed.x_m, bed.y_m, bed.r_m, bed.m_kg, bed.config.width_m
+    if grains is not None:
+        if grains < 100:
+            raise InputError(f"`grains` must be >= 100, got {grains}.")
+        reps = int(np.ceil(grains / x.size))
+        if reps > 1:  # tile copies of the bed side by side
+            x = np.concatenate([x + k * width for k in range(reps)])
+            y, r, m = (np.tile(a, reps) for a in (y, r, m))
+            width = width * reps
+        # keep the grains left of the cut that leaves about `grains`
+        cut = np.sort(x)[grains - 1] + 1e-9
+        keep = x <= cut
+        x, y, r, m = x[keep], y[keep], r[keep], m[keep]
+        width = min(width, float(np.max(x + r)) + 1e-6)
+    return x, y, r, m, width, float(bed.surface_y_m)
+
+
+def bench(*, steps: int = 2000, preset="paper", threads: int | None = None,
+          grains: int | None = None, v0_m_s: float = 2.38, warmup: int = 200) -> dict:
+    """Time ``steps`` steps of the bed with the projectile moving through it.
+
+    The projectile starts just inside the bed surface at ``v0_m_s``, so the
+    timed steps contain the contacts, list rebuilds and projectile work of a
+    real run. Compilation and a warm-up of ``warmup`` steps are not timed.
+
+    Returns
+    -------
+    dict
+        ``particles``, ``steps``, ``threads``, ``wall_s``,
+        ``ns_per_particle_step``, ``neighbor_rebuilds``.
+    """
+    import numba
+
+    from simulate.config import get_preset
+    from simulate.simulation import Simulation
+
+    pre = get_preset(preset) if isinstance(preset, str) else preset
+    steps = int(steps)
+    if steps < 1:
+        raise InputError(f"`steps` must be >= 1, got {steps}.")
+    if threads is not None:
+        if not 1 <= threads <= numba.config.NUMBA_NUM_THREADS:
+            raise InputError(
+                f"`threads` must lie in 1..{numba.config.NUMBA_NUM_THREADS}, got {threads}.")
+        numba.set_num_threads(threads)
+    x, y, r, m, width, surface = _bed_arrays(pre, grains)
+    rp = pre.projectile.radius_m
+    sim = Simulation(np.append(x, 0.5 * width), np.append(y, surface + rp - 0.002),
+                     np.append(r, rp), np.append(m, pre.projectile.mass_kg),
+                     vy=np.append(np.zeros(x.size), -v0_m_s), width_m=width, model=pre.model,
+                     dt_s=1e-6, projectile=True)
+    sim.advance(warmup, record_every=10)
+    t = time.perf_counter()
+    sim.advance(steps, record_every=10)
+    wall = time.perf_counter() - t
+    return {
+        "particles": int(sim.n),
+        "steps": steps,
+        "threads": int(numba.get_num_threads()),
+        "wall_s": round(wall, 4),
+        "ns_per_particle_step": round(wall / steps / sim.n * 1e9, 3),
+        "neighbor_rebuilds": int(sim.stats[0]),
+        "threading_layer": numba.threading_layer(),
+    }

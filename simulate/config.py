@@ -1,0 +1,275 @@
+"""Configuration of the model, the bed, the projectile and a drop run.
+
+Every configuration is a frozen dataclass validated at construction, so a bad
+value is reported where it is given, with the fix, and never reaches a kernel.
+A preset is a named set of configurations (:data:`PRESETS`), not a code path.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+
+from granimpact.errors import InputError
+
+G_M_S2 = 9.81
+"""Standard gravity used by the paper's reading of alpha (a = alpha v0 g), m/s^2."""
+
+DAMPING_MODES = ("heaviside", "symmetric")
+
+
+def _positive(name: str, value, fix: str, *, allow_zero: bool = False) -> float:
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        raise InputError(f"`{name}` must be a number, got {value!r}. {fix}") from None
+    bad = not math.isfinite(value) or (value < 0 if allow_zero else value <= 0)
+    if bad:
+        rel = ">= 0" if allow_zero else "> 0"
+        raise InputError(f"`{name}` must be {rel}, got {value:g}. {fix}")
+    return value
+
+
+@dataclass(frozen=True)
+class ContactModel:
+    """The paper's soft-core contact law between any two bodies.
+
+    Parameters
+    ----------
+    k_N_per_m : float
+        Normal spring constant k, kg/s^2 (paper: 3.2e3).
+    gamma_n_per_s : float
+        Normal viscoelastic constant gamma_n, 1/s (paper: 1e4).
+    gamma_s_per_s : float
+        Tangential viscous constant gamma_s, 1/s (paper: 8e3).
+    mu : float
+        Friction coefficient capping the tangential force (paper: 0.28).
+    damping : {"heaviside", "symmetric"}
+        ``"heaviside"`` (the paper) damps the normal motion only while the
+        bodies approach; ``"symmetric"`` damps in both phases, as codes
+        without the Heaviside factor do (LAMMPS ``gran/hooke``), for
+        cross-checks.
+
+    Notes
+    -----
+    Pica Ciamarra et al., PRL 92, 194301 (2004), Eq. (1)::
+
+        F_n = -[ k delta + m_r gamma_n |v_n| theta(v_n) ] n_hat
+        F_s =  min[ m_r gamma_s |v_s| , mu |F_n| ] s_hat
+
+    See :mod:`simulate.contact` for the law itself.
+    """
+
+    k_N_per_m: float = 3.2e3
+    gamma_n_per_s: float = 1e4
+    gamma_s_per_s: float = 8e3
+    mu: float = 0.28
+    damping: str = "heaviside"
+
+    def __post_init__(self):
+        _positive("k_N_per_m", self.k_N_per_m, "The paper uses k = 3.2e3 kg/s^2.")
+        _positive("gamma_n_per_s", self.gamma_n_per_s, "Use 0 for no normal damping.",
+                  allow_zero=True)
+        _positive("gamma_s_per_s", self.gamma_s_per_s, "Use 0 for no tangential force.",
+                  allow_zero=True)
+        _positive("mu", self.mu, "Use 0 for frictionless contacts.", allow_zero=True)
+        if self.damping not in DAMPING_MODES:
+            raise InputError(
+                f"`damping` must be one of {', '.join(DAMPING_MODES)}, got {self.damping!r}."
+            )
+
+    @property
+    def symmetric(self) -> bool:
+        return self.damping == "symmetric"
+
+    def stable_dt_s(self, m_min_kg: float) -> float:
+        """Largest stable time step for the lightest body of mass ``m_min_kg``, s.
+
+        The stiffest contact is between two of the lightest bodies (reduced
+        mass m/2); the explicit scheme is stable for ``omega0 dt < 2`` with
+        ``omega0 = sqrt(k / m_r)``, and the explicit damping term for
+        ``gamma dt < 2``.
+        """
+        omega0 = math.sqrt(self.k_N_per_m / (0.5 * m_min_kg))
+        limits = [2.0 / omega0]
+        for gamma in (self.gamma_n_per_s, self.gamma_s_per_s):
+            if gamma > 0:
+                limits.append(2.0 / gamma)
+        return min(limits)
+
+    def contact_time_s(self, m_r_kg: float) -> float:
+        """Duration of an undamped contact of reduced mass ``m_r_kg``: pi sqrt(m_r / k), s."""
+        return math.pi * math.sqrt(m_r_kg / self.k_N_per_m)
+
+
+@dataclass(frozen=True)
+class BedConfig:
+    """The granular bed: a bidisperse mixture of disks in a box open at the top.
+
+    Parameters
+    ----------
+    n_small, n_large : int
+        Number of small and large disks (paper: 12600 and 2400).
+    d_small_m, d_large_m : float
+        Diameters, m (paper: d1 = 0.456 cm, d2 = 0.635 cm).
+    m_small_kg, m_large_kg : float
+        Masses, kg (paper: 0.049 g and 0.097 g).
+    width_m : float
+        Inner width of the container, m (paper: 225 d1).
+    target_area_fraction : float
+        The area fraction the preparation is checked against (paper: 0.81).
+    tolerance : float
+        Allowed deviation of the prepared bed's bulk area fraction.
+    g_m_s2 : float
+        Gravity, m/s^2.
+    """
+
+    n_small: int = 12600
+    n_large: int = 2400
+    d_small_m: float = 0.456e-2
+    d_large_m: float = 0.635e-2
+    m_small_kg: float = 0.049e-3
+    m_large_kg: float = 0.097e-3
+    width_m: float = 225 * 0.456e-2
+    target_area_fraction: float = 0.81
+    tolerance: float = 0.02
+    g_m_s2: float = G_M_S2
+
+    def __post_init__(self):
+        for name in ("n_small", "n_large"):
+            v = getattr(self, name)
+            if not isinstance(v, int) or isinstance(v, bool) or v < 0:
+                raise InputError(f"`{name}` must be a whole number >= 0, got {v!r}.")
+        if self.n_small + self.n_large < 1:
+            raise InputError("the bed needs at least one grain: `n_small` + `n_large` is 0.")
+        for name in ("d_small_m", "d_large_m", "m_small_kg", "m_large_kg", "width_m"):
+            _positive(name, getattr(self, name), "Give it in SI units (m, kg).")
+        _positive("g_m_s2", self.g_m_s2, "Use 0 to switch gravity off.", allow_zero=True)
+        if not 0 < self.target_area_fraction < 0.92:
+            raise InputError(
+                f"`target_area_fraction` must lie in (0, 0.92), got {self.target_area_fraction}."
+            )
+        if self.width_m < 4 * self.d_large_m:
+            raise InputError(
+                f"`width_m` = {self.width_m:g} m holds fewer than 4 large grains across; "
+                "make the container wider."
+            )
+
+    @property
+    def n_grains(self) -> int:
+        return self.n_small + self.n_large
+
+    @property
+    def grain_area_m2(self) -> float:
+        """Summed area of all grains, m^2."""
+        return math.pi / 4 * (self.n_small * self.d_small_m**2 + self.n_large * self.d_large_m**2)
+
+    @property
+    def expected_height_m(self) -> float:
+        """Bed height at the target area fraction, m: grain area / (width * fraction)."""
+        return self.grain_area_m2 / (self.width_m * self.target_area_fraction)
+
+
+@dataclass(frozen=True)
+class ProjectileConfig:
+    """The projectile disk (paper: D = 9.8 d1 = 4.46 cm, 32.2 g)."""
+
+    diameter_m: float = 4.46e-2
+    mass_kg: float = 32.2e-3
+
+    def __post_init__(self):
+        _positive("diameter_m", self.diameter_m, "The paper's projectile is 0.0446 m across.")
+        _positive("mass_kg", self.mass_kg, "The paper's projectile weighs 0.0322 kg.")
+
+    @property
+    def radius_m(self) -> float:
+        return 0.5 * self.diameter_m
+
+
+@dataclass(frozen=True)
+class SettleConfig:
+    """How a bed is prepared: loose placement, then settling under gravity to rest.
+
+    Parameters
+    ----------
+    dt_s : float
+        Time step of the settling run, s. Settling only has to reach a state
+        at rest; a step of a few microseconds still resolves every contact by
+        more than 50 steps.
+    v_rest_m_s : float
+        The bed is at rest when the root-mean-square grain speed is below
+        this, m/s ...
+    hold_s : float
+        ... and has stayed so over this long, s.
+    max_s : float
+        Give up (with an error) after this much simulated time, s.
+    lattice_gap : float
+        Loose placement: grains sit on a triangular lattice of pitch
+        ``(1 + lattice_gap) * d_large`` with random jitter.
+
+    Notes
+    -----
+    The paper's force law has no tangential spring, so no static friction:
+    a packing under gravity creeps at speeds of order ``F_t / (m_r gamma_s)``,
+    about a millimetre per second, and keeps compacting slowly. "At rest"
+    therefore means creep three orders of magnitude below the impact speeds
+    (1-4 m/s): an RMS speed under 5 mm/s, held for 20 ms. The kinetic energy
+    left in the bed is then below 1e-5 of the projectile's at 2.38 m/s.
+    """
+
+    dt_s: float = 5e-6
+    v_rest_m_s: float = 5e-3
+    hold_s: float = 0.02
+    max_s: float = 5.0
+    lattice_gap: float = 0.05
+
+    def __post_init__(self):
+        for name in ("dt_s", "v_rest_m_s", "hold_s", "max_s", "lattice_gap"):
+            _positive(name, getattr(self, name), "See simulate.SettleConfig.")
+
+
+@dataclass(frozen=True)
+class Preset:
+    """A named configuration of model, bed and projectile."""
+
+    name: str
+    model: ContactModel = field(default_factory=ContactModel)
+    bed: BedConfig = field(default_factory=BedConfig)
+    projectile: ProjectileConfig = field(default_factory=ProjectileConfig)
+    settle: SettleConfig = field(default_factory=SettleConfig)
+    description: str = ""
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+PRESETS: dict[str, Preset] = {
+    "paper": Preset(
+        name="paper",
+        description="The paper's bed: 12600 + 2400 disks, 225 d1 wide, projectile 9.8 d1, 657 m1.",
+    ),
+    "small": Preset(
+        name="small",
+        bed=BedConfig(n_small=1680, n_large=320, width_m=80 * 0.456e-2),
+        description=(
+            "A 2000-grain bed with the paper's grains, 80 d1 wide, for quick runs and tests; "
+            "deep enough for impacts up to about 1 m/s."
+        ),
+    ),
+    "tiny": Preset(
+        name="tiny",
+        bed=BedConfig(n_small=252, n_large=48, width_m=30 * 0.456e-2),
+        projectile=ProjectileConfig(diameter_m=2 * 0.456e-2 * 2, mass_kg=16 * 0.049e-3),
+        description="300 grains and a 4 d1 projectile: the test suite's bed.",
+    ),
+}
+
+
+def get_preset(name: str) -> Preset:
+    """The preset called ``name``; :class:`InputError` naming the known ones otherwise."""
+    try:
+        return PRESETS[name]
+    except KeyError:
+        raise InputError(
+            f"unknown preset {name!r}; choose one of {', '.join(sorted(PRESETS))}."
+        ) from None

@@ -1,0 +1,407 @@
+"""A drop run: the projectile released just above a prepared bed.
+
+The projectile is centred over the bed and released so that it reaches the
+bed at exactly ``v0`` at t = 0 (first contact): the free fall before contact
+lasts ``lead_time_s`` and is integrated exactly by velocity Verlet. Recorders
+(all optional): the projectile's trajectory, every grain-projectile contact
+force over chosen windows, and bed snapshots at chosen times.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import sys
+import time
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from compare.schema import Trajectory, read_trajectory, write_trajectory
+from granimpact._io import atomic_dir
+from granimpact.errors import InputError
+from simulate.bed import Bed, check_bed, prepare_bed
+from simulate.config import Preset, _positive, get_preset
+from simulate.simulation import CONTACT_COLUMNS, Simulation, check_dt
+
+SNAPSHOT_DIR = "snapshots"
+CONTACTS_FILE = "projectile_contacts.csv"
+
+
+@dataclass(frozen=True)
+class DropConfig:
+    """What to run and record.
+
+    Parameters
+    ----------
+    v0_m_s : float
+        Impact speed at first contact, m/s, downward (>= 0).
+    duration_s : float
+        Simulated time after impact, s.
+    dt_s : float
+        Time step, s (paper: 1e-6).
+    record_interval_s : float
+        Trajectory sampling interval, s (a multiple of ``dt_s``).
+    snapshot_times_s : tuple of float
+        Times after impact of bed snapshots, s (each within the duration).
+    contact_windows_s : tuple of (float, float)
+        Windows in which every grain-projectile contact is recorded at each
+        record time (paper Fig. 4: 0.100-0.108 s). Windows past the duration
+        are cut at it.
+    skin_m : float
+        Neighbour-list skin, m.
+    lead_time_s : float
+        Free fall from release to first contact, s.
+    """
+
+    v0_m_s: float
+    duration_s: float = 0.3
+    dt_s: float = 1e-6
+    record_interval_s: float = 1e-5
+    snapshot_times_s: tuple = ()
+    contact_windows_s: tuple = ((0.100, 0.108),)
+    skin_m: float = 5e-4
+    lead_time_s: float = 1e-4
+
+    def __post_init__(self):
+        try:
+            v0 = float(self.v0_m_s)
+        except (TypeError, ValueError):
+            raise InputError(f"`v0` must be a speed in m/s, got {self.v0_m_s!r}.") from None
+        if not math.isfinite(v0) or v0 < 0:
+            raise InputError(
+                f"`v0` must be >= 0 (the downward impact speed, m/s), got {self.v0_m_s!r}; "
+                "the paper's runs use 1 to 4 m/s."
+            )
+        _positive("duration", self.duration_s, "Give the simulated time after impact in s.")
+        _positive("dt", self.dt_s, "The paper uses 1e-6 s.")
+        _positive("record_interval_s", self.record_interval_s, "The default is 1e-5 s.")
+        _positive("skin_m", self.skin_m, "The default is 5e-4 m.")
+        _positive("lead_time_s", self.lead_time_s, "The default is 1e-4 s.", allow_zero=True)
+        ratio = self.record_interval_s / self.dt_s
+        if abs(ratio - round(ratio)) > 1e-6 or round(ratio) < 1:
+            raise InputError(
+                f"`record_interval_s` = {self.record_interval_s:g} s must be a whole multiple of "
+                f"`dt` = {self.dt_s:g} s."
+            )
+        times = tuple(float(t) for t in self.snapshot_times_s)
+        for t in times:
+            if not (0 <= t <= self.duration_s):
+                raise InputError(
+                    f"snapshot time {t:g} s lies beyond the run (0 to {self.duration_s:g} s); "
+                    "drop it or raise --duration."
+                )
+        object.__setattr__(self, "snapshot_times_s", tuple(sorted(set(times))))
+        wins = []
+        for w in self.contact_windows_s:
+            try:
+                a, b = (float(v) for v in w)
+            except (TypeError, ValueError):
+                raise InputError(
+                    f"a contact window is a pair (start, end) in s, got {w!r}.") from None
+            if not (0 <= a < b):
+                raise InputError(f"contact window {w!r} must satisfy 0 <= start < end, in s.")
+            if a < self.duration_s:
+                wins.append((a, min(b, self.duration_s)))
+        object.__setattr__(self, "contact_windows_s", tuple(wins))
+
+    @property
+    def record_every(self) -> int:
+        return int(round(self.record_interval_s / self.dt_s))
+
+    def step_of(self, t_s: float) -> int:
+        """The step index (0 at impact) nearest to time ``t_s``."""
+        return int(round(t_s / self.dt_s))
+
+
+@dataclass
+class Run:
+    """A finished drop run.
+
+    Attributes
+    ----------
+    trajectory : compare.schema.Trajectory
+        The projectile's trajectory (``t_s, y_m, v_m_s, a_m_s2, F_N``).
+    path : Path or None
+        The run folder, when written.
+    snapshots : list of dict
+        Each snapshot's arrays (see docs/formats.md).
+    contacts : pandas.DataFrame
+        Grain-projectile contacts over the recorded windows.
+    meta : dict
+        The sidecar.
+    """
+
+    trajectory: Trajectory
+    path: Path | None = None
+    snapshots: list = field(default_factory=list)
+    contacts: pd.DataFrame | None = None
+
+    @property
+    def meta(self) -> dict:
+        return self.trajectory.meta
+
+
+def _projectile_start(bed: Bed, preset: Preset, drop: DropConfig):
+    """Centre x, release height and speed so that contact is at t = 0 with v0."""
+    radius = preset.projectile.radius_m
+    xp = 0.5 * bed.config.width_m
+    dx = bed.x_m - xp
+    reach = radius + bed.r_m
+    under = np.abs(dx) < reach
+    if not np.any(under):
+        raise InputError("no grain lies under the projectile; the bed is empty in the middle.")
+    y_touch = float(np.max(bed.y_m[under] + np.sqrt(reach[under] ** 2 - dx[under] ** 2)))
+    g = bed.config.g_m_s2
+    v0 = float(drop.v0_m_s)
+    n_lead = int(round(drop.lead_time_s / drop.dt_s))
+    if g > 0 and v0 < g * n_lead * drop.dt_s:
+        n_lead = int(v0 / (g * drop.dt_s))
+    if v0 == 0:
+        n_lead = 0
+    tc = n_lead * drop.dt_s
+    v_release = v0 - g * tc
+    height = v0 * tc - 0.5 * g * tc * tc
+    return xp, y_touch + height, v_release, n_lead
+
+
+def run_drop(v0_m_s: float, *, out=None, preset: str | Preset = "paper", duration_s: float = 0.3,
+             dt_s: float = 1e-6, seed: int = 0, snapshot_times_s=(),
+             contact_windows_s=((0.100, 0.108),), record_interval_s: float = 1e-5,
+             damping: str | None = None, bed: Bed | str | os.PathLike | None = None,
+             progress: bool = True, cache: bool = True) -> Run:
+    """Drop the projectile into a prepared bed and record the run.
+
+    Parameters
+    ----------
+    v0_m_s : float
+        Impact speed, m/s, downward.
+    out : path, optional
+        Run folder to write (``trajectory.csv``, ``trajectory.json``,
+        ``snapshots/``, ``projectile_contacts.csv``; docs/formats.md). It is
+        written complete or not at all.
+    preset : str or Preset
+        ``"paper"`` (default), ``"small"``, ``"tiny"`` or a :class:`Preset`.
+    duration_s, dt_s, record_interval_s, snapshot_times_s, contact_windows_s
+        See :class:`DropConfig`.
+    seed : int
+        Seed of the bed preparation.
+    damping : {"heaviside", "symmetric"}, optional
+        Override the preset's damping mode.
+    bed : Bed or path, optional
+        A prepared bed to use instead of preparing (or loading from the
+        cache) the preset's.
+    progress : bool
+        Show a progress bar with simulated time and ETA.
+    cache : bool
+        Use the bed cache.
+
+    Returns
+    -------
+    Run
+
+    Raises
+    ------
+    InputError
+        For a negative v0, an unstable time step, an unknown preset, a bed
+        with overlapping or out-of-box grains, or a snapshot time beyond
+        the duration.
+
+    Examples
+    --------
+    >>> run = run_drop(2.38, out="runs/v238", snapshot_times_s=(0.02, 0.05))  # doctest: +SKIP
+    >>> run.trajectory.data[["t_s", "y_m", "v_m_s", "F_N"]].head()  # doctest: +SKIP
+    """
+    pre = get_preset(preset) if isinstance(preset, str) else preset
+    if not isinstance(pre, Preset):
+        raise InputError(f"`preset` must be a preset name or simulate.Preset, got {preset!r}.")
+    if damping is not None:
+        pre = replace(pre, model=replace(pre.model, damping=damping))
+    drop = DropConfig(v0_m_s=v0_m_s, duration_s=duration_s, dt_s=dt_s,
+                      record_interval_s=record_interval_s, snapshot_times_s=snapshot_times_s,
+                      contact_windows_s=contact_windows_s)
+    m_min = min(pre.bed.m_small_kg if pre.bed.n_small else np.inf,
+                pre.bed.m_large_kg if pre.bed.n_large else np.inf)
+    check_dt(drop.dt_s, pre.model, m_min)
+    out = Path(out) if out is not None else None
+    if out is not None and out.exists() and not out.is_dir():
+        raise InputError(f"--out {out} is a file; give a folder for the run.")
+
+    if bed is None:
+        bed = prepare_bed(pre.bed, model=pre.model, settle_cfg=pre.settle, seed=seed,
+                          cache=cache, progress=progress)
+    elif not isinstance(bed, Bed):
+        bed = Bed.load(bed)
+    else:
+        check_bed(bed)
+    if bed.config.width_m != pre.bed.width_m:
+        pre = replace(pre, bed=bed.config)
+
+    t_wall = time.perf_counter()
+    xp, yp, v_release, n_lead = _projectile_start(bed, pre, drop)
+    proj = pre.projectile
+    sim = Simulation(
+        np.append(bed.x_m, xp), np.append(bed.y_m, yp), np.append(bed.r_m, proj.radius_m),
+        np.append(bed.m_kg, proj.mass_kg), vy=np.append(np.zeros(bed.n), -v_release),
+        width_m=bed.config.width_m, model=pre.model, g_m_s2=bed.config.g_m_s2, dt_s=drop.dt_s,
+        skin_m=drop.skin_m, projectile=True, t0_s=-n_lead * drop.dt_s,
+    )
+    records, contacts, snaps = _integrate(sim, drop, n_lead, bed, progress)
+    wall = time.perf_counter() - t_wall
+
+    surface = bed.surface_y_m
+    t = np.concatenate([r["t_s"] for r in records])
+    rec = np.concatenate([r["rec"] for r in records])
+    m_p = proj.mass_kg
+    g = bed.config.g_m_s2
+    data = pd.DataFrame({
+        "t_s": t,
+        "y_m": surface - (rec[:, 1] - proj.radius_m),
+        "v_m_s": -rec[:, 3],
+        "a_m_s2": g - rec[:, 5] / m_p,
+        "F_N": rec[:, 5],
+        "x_m": rec[:, 0],
+        "n_contacts": rec[:, 6].astype(np.int64),
+    })
+    threads = _threads()
+    meta = {
+        "source": "simulation",
+        "v0_m_s": float(drop.v0_m_s),
+        "t_impact": "t = 0 at the projectile's first contact with a grain; released "
+                    f"{n_lead * drop.dt_s:g} s before at {v_release:.6g} m/s",
+        "seed": int(seed),
+        "config": {"preset": pre.name, "model": asdict(pre.model), "bed": asdict(bed.config),
+                   "projectile": asdict(proj), "settle": asdict(pre.settle),
+                   "run": {**asdict(drop), "contact_windows_s": list(drop.contact_windows_s)}},
+        "wall_s": wall,
+        "steps": int(sim.step),
+        "threads": threads,
+        "neighbor_rebuilds": {"grains": int(sim.stats[0]), "projectile": int(sim.stats[1]),
+                              "reallocations": int(sim.stats[2])},
+        "surface_y_m": surface,
+        "bed": {k: v for k, v in bed.info.items() if k != "settle"},
+        "bed_height_m": bed.info.get("height_m"),
+        "area_fraction": bed.info.get("area_fraction"),
+        "projectile_radius_m": proj.radius_m,
+        "projectile_mass_kg": proj.mass_kg,
+        "container_width_m": bed.config.width_m,
+        "grain_d_small_m": bed.config.d_small_m,
+        "grain_d_large_m": bed.config.d_large_m,
+        "g_m_s2": g,
+        "snapshots": [{"t_s": s["t_s"], "file": f"{SNAPSHOT_DIR}/snap_{i:04d}.npz"}
+                      for i, s in enumerate(snaps)],
+        "projectile_contacts": CONTACTS_FILE if contacts is not None else None,
+        "contact_windows_s": [list(w) for w in drop.contact_windows_s],
+    }
+    traj = Trajectory(data=data, meta=meta, name=out.name if out is not None else "simulation")
+    run = Run(trajectory=traj, path=None, snapshots=snaps, contacts=contacts)
+    if out is not None:
+        with atomic_dir(out) as tmp:
+            write_trajectory(tmp / "trajectory.csv", data, meta)
+            for i, s in enumerate(snaps):
+                (tmp / SNAPSHOT_DIR).mkdir(exist_ok=True)
+                with open(tmp / SNAPSHOT_DIR / f"snap_{i:04d}.npz", "wb") as fh:
+                    np.savez_compressed(fh, **s)
+            if contacts is not None:
+                contacts.to_csv(tmp / CONTACTS_FILE, index=False, float_format="%.10g")
+        run.path = out
+        run.trajectory = read_trajectory(out / "trajectory.csv")
+    return run
+
+
+def _threads() -> int:
+    import numba
+
+    return int(numba.get_num_threads())
+
+
+def _integrate(sim: Simulation, drop: DropConfig, n_lead: int, bed: Bed, progress: bool):
+    """Advance the run in chunks that end at snapshots and window edges."""
+    rec_every = drop.record_every
+    end = drop.step_of(drop.duration_s)
+    marks = {end, 0}
+    marks.update(drop.step_of(t) for t in drop.snapshot_times_s)
+    windows = [(drop.step_of(a), drop.step_of(b)) for a, b in drop.contact_windows_s]
+    for a, b in windows:
+        marks.update((a, b))
+    chunk = max(rec_every, int(round(1e-3 / drop.dt_s)))
+    marks.update(range(0, end, chunk))
+    marks = sorted(m for m in marks if 0 <= m <= end)
+    snap_steps = {drop.step_of(t): t for t in drop.snapshot_times_s}
+
+    def now():  # step index relative to impact
+        return sim.step - n_lead
+
+    records, contact_rows, snaps = [], [], []
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=drop.duration_s, desc=f"drop v0={drop.v0_m_s:g} m/s", unit="s",
+                   bar_format="{desc}: {n:.4f}/{total:.4f} s simulated "
+                              "[{elapsed}<{remaining}]", file=sys.stderr, disable=None)
+    try:
+        for target in marks:
+            n = target - now()
+            if n > 0:
+                in_window = any(a <= now() and target <= b for a, b in windows)
+                res = sim.advance(n, record_every=rec_every, record_contacts=in_window,
+                                  record_phase=n_lead % rec_every)
+                records.append(res)
+                if in_window:
+                    for t, c in zip(res["t_s"], res["contacts"]):
+                        if len(c):
+                            contact_rows.append(np.column_stack([np.full(len(c), t), c]))
+                if bar is not None:
+                    bar.update(now() * drop.dt_s - bar.n)
+            if target in snap_steps:
+                snaps.append(_snapshot(sim, snap_steps.pop(target), bed.surface_y_m))
+    finally:
+        if bar is not None:
+            bar.close()
+    contacts = None
+    if drop.contact_windows_s:
+        cols = ["t_s", *CONTACT_COLUMNS]
+        arr = np.concatenate(contact_rows) if contact_rows else np.empty((0, len(cols)))
+        contacts = pd.DataFrame(arr, columns=cols)
+        contacts["grain"] = contacts["grain"].astype(np.int64)
+    return records, contacts, snaps
+
+
+def _snapshot(sim: Simulation, t_s: float, surface_y_m: float) -> dict:
+    """The bed at one instant: positions, per-grain force sums, every contact."""
+    c, fsum = sim.contacts()
+    n, ip = sim.n_grains, sim.ip
+    return {
+        "t_s": np.float64(t_s),
+        "x_m": sim.x[:n].copy(), "y_m": sim.y[:n].copy(), "r_m": sim.r[:n].copy(),
+        "vx_m_s": sim.vx[:n].copy(), "vy_m_s": sim.vy[:n].copy(),
+        "fsum_N": fsum,
+        "contact_i": c[:, 0].astype(np.int64), "contact_j": c[:, 1].astype(np.int64),
+        "contact_fn_N": c[:, 2], "contact_ft_N": c[:, 3],
+        "contact_x_m": c[:, 4], "contact_y_m": c[:, 5],
+        "proj_x_m": np.float64(sim.x[ip]), "proj_y_m": np.float64(sim.y[ip]),
+        "proj_vx_m_s": np.float64(sim.vx[ip]), "proj_vy_m_s": np.float64(sim.vy[ip]),
+        "proj_r_m": np.float64(sim.r[ip]),
+        "surface_y_m": np.float64(surface_y_m),
+    }
+
+
+def read_run(path) -> Run:
+    """Read a run folder written by :func:`run_drop` (snapshots loaded lazily as dicts)."""
+    path = Path(path)
+    if not (path / "trajectory.csv").exists():
+        raise InputError(f"{path} is not a run folder: it has no trajectory.csv.")
+    traj = read_trajectory(path / "trajectory.csv")
+    snaps = []
+    for s in traj.meta.get("snapshots", []):
+        with np.load(path / s["file"], allow_pickle=False) as z:
+            snaps.append({k: z[k] for k in z.files})
+    contacts = None
+    if traj.meta.get("projectile_contacts"):
+        contacts = pd.read_csv(path / traj.meta["projectile_contacts"])
+    return Run(trajectory=traj, path=path, snapshots=snaps, contacts=contacts)
+
+
