@@ -139,7 +139,8 @@ def validate(data: pd.DataFrame, meta: dict, *, where: str = "trajectory") -> No
         raise InputError(f"{where}: the trajectory has no rows.")
     t = data["t_s"].to_numpy()
     if not np.all(np.isfinite(t)):
-        raise InputError(f"{where}: column 't_s' has missing or non-finite values; every row needs a time.")
+        raise InputError(
+            f"{where}: column 't_s' has missing or non-finite values; every row needs a time.")
     if np.any(np.diff(t) <= 0):
         raise InputError(f"{where}: column 't_s' must increase strictly; sort the rows by time.")
     source = meta.get("source")
@@ -227,7 +228,11 @@ def read_trajectory(path) -> Trajectory:
         data = pd.read_csv(path)
     except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
         raise InputError(f"{path}: not a readable CSV table ({exc}).") from None
-    return Trajectory(data=data, meta=meta, name=path.stem if path.stem != "trajectory" else path.parent.name)
+    name = path.stem if path.stem != "trajectory" else path.parent.name
+    try:
+        return Trajectory(data=data, meta=meta, name=name)
+    except InputError as exc:  # name the file, not just the run
+        raise InputError(str(exc).replace(f"{name}:", f"{path}:", 1)) from None
 
 
 def _jsonable(obj):

@@ -20,6 +20,7 @@ from granimpact.errors import InputError
 _COMMAND_MODULES = (
     "simulate._cli",
     "tracking._cli",
+    "compare._cli",
 )
 
 

@@ -1,0 +1,461 @@
+"""Everything the paper reports, for a set of runs: the ``compare`` command as a function.
+
+:func:`analyse` reads trajectories and simulation run folders and makes every
+fit (regimes, penetration, flatness, stopping time, drag spectrum, force laws,
+mean force; across runs alpha, depth and F* against v0; force distributions
+from snapshots). :func:`compare_runs` also writes ``summary.json``,
+``runs.csv`` and the figures to a folder.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from compare import fits, forces, spectra
+from compare._result import FitResult
+from compare._runs import Run, load_inputs
+from compare.regimes import PAPER_COLLAPSE_S, PAPER_IMPACT_END_S, Regimes, find_regimes
+from compare.schema import tool_version
+from granimpact._io import atomic_path, write_json
+from granimpact.errors import InputError
+
+PAPER = {
+    "alpha_s_per_cm": (0.0064, 0.0001),
+    "t_stop_s": (0.15, None),
+    "impact_end_s": (0.02, None),
+    "collapse_s": (0.15, None),
+    "beta": (2.1, 0.2),
+    "beta_v0_m_s": 2.38,
+    "mean_force_N": (0.57, None),
+    "mean_force_window_s": (0.100, 0.108),
+    "fstar_slope_mN_s_per_cm": (0.047, 0.004),
+    "fig5_v0_m_s": 1.12,
+    "fig5_times_s": forces.PAPER_TIMES_S,
+}
+"""The paper's numbers (shared/design.md), value and error where it gives one."""
+
+
+@dataclass
+class RunAnalysis:
+    """Every fit of one run.
+
+    Attributes
+    ----------
+    run : Run
+    regimes : Regimes
+    penetration : fits.PenetrationFit
+    stopping : FitResult
+    spectrum : dict
+        From :func:`compare.spectra.drag_spectrum`.
+    force_laws : dict of str -> FitResult
+    mean_force : FitResult
+    """
+
+    run: Run
+    regimes: Regimes
+    penetration: fits.PenetrationFit
+    stopping: FitResult
+    spectrum: dict
+    force_laws: dict
+    mean_force: FitResult
+
+    @property
+    def name(self) -> str:
+        return self.run.name
+
+    def row(self) -> dict:
+        """One flat row of ``runs.csv`` (SI units in the names)."""
+        pen, w = self.penetration, self.spectrum["whittle"]
+        fl = self.force_laws
+        best = min((k for k, f in fl.items() if f.ok), key=lambda k: fl[k].stats["aic"],
+                   default="")
+        return {
+            "name": self.name, "source": self.run.source, "v0_m_s": self.run.v0_m_s,
+            "a_m_s2": pen.decel_m_s2, "a_err_m_s2": pen.decel_err_m_s2,
+            "a_line_m_s2": pen.line.get("decel_m_s2"),
+            "a_line_err_m_s2": pen.line.err("decel_m_s2"),
+            "window_start_s": pen.window_s[0] if pen.window_s else math.nan,
+            "window_end_s": pen.window_s[1] if pen.window_s else math.nan,
+            "detected_impact_end_s": self.regimes.detected_impact_end_s,
+            "detected_collapse_s": self.regimes.detected_collapse_s,
+            "flat_slope_m_s3": pen.flatness.get("slope_m_s3"),
+            "flat_p": pen.flatness.stats.get("p_value", math.nan) if pen.flatness else math.nan,
+            "beta": w.get("beta"), "beta_err": w.err("beta"),
+            "beta_lo": w.stats.get("beta_lo", math.nan) if w else math.nan,
+            "beta_hi": w.stats.get("beta_hi", math.nan) if w else math.nan,
+            "beta_binned": self.spectrum["binned"].get("beta"),
+            "beta_binned_err": self.spectrum["binned"].err("beta"),
+            "t_stop_s": self.stopping.get("t_stop_s"), "depth_m": self.stopping.get("depth_m"),
+            "mean_force_N": self.mean_force.get("F_N"),
+            "mean_force_err_N": self.mean_force.err("F_N"),
+            "best_force_law": best,
+        }
+
+    def fit_results(self) -> list[FitResult]:
+        """Every fit of the run, for the report."""
+        out = [self.penetration.parabola, self.penetration.line, self.penetration.flatness,
+               self.stopping, self.spectrum["whittle"], self.spectrum["binned"],
+               self.mean_force]
+        return out + list(self.force_laws.values())
+
+
+@dataclass
+class ForceAnalysis:
+    """Force distributions and F* across impact speeds.
+
+    Attributes
+    ----------
+    groups : dict of float -> forces.ForceDistributions
+        Runs grouped by v0 (m/s, rounded to 1 mm/s).
+    fstar : dict of float -> dict of str -> FitResult
+        Per v0: ``"inflection"``, ``"tail"`` (its ``F_min_N`` is the KS estimator)
+        from the forces pooled over the penetration times.
+    slope : dict of str -> FitResult
+        F* against v0, for each estimator.
+    same_distribution : FitResult
+        The two-sample test between the first two penetration times.
+    penetration_times_s : list of float
+    ok : bool
+    reason : str
+    """
+
+    groups: dict = field(default_factory=dict)
+    fstar: dict = field(default_factory=dict)
+    slope: dict = field(default_factory=dict)
+    same_distribution: FitResult | None = None
+    penetration_times_s: list = field(default_factory=list)
+    ok: bool = True
+    reason: str = ""
+
+    def __bool__(self) -> bool:
+        return self.ok
+
+    def fig5_group(self) -> float | None:
+        """The v0 closest to the paper's Fig. 5 (112 cm/s)."""
+        if not self.groups:
+            return None
+        return min(self.groups, key=lambda v: abs(v - PAPER["fig5_v0_m_s"]))
+
+
+@dataclass
+class Comparison:
+    """The analysis of a set of runs.
+
+    Attributes
+    ----------
+    runs : list of RunAnalysis
+    alpha : FitResult
+        ``a = alpha v0 g`` over every run.
+    alpha_by_source : dict of str -> FitResult
+    depth : FitResult
+        Penetration depth against v0.
+    forces : ForceAnalysis
+    settings : dict
+    files : list of str
+        Files written, relative to the output folder.
+    figures : dict of str -> compare.figures.Figure
+        Figures drawn by :func:`write_outputs`.
+    """
+
+    runs: list
+    alpha: FitResult
+    alpha_by_source: dict
+    depth: FitResult
+    forces: ForceAnalysis
+    settings: dict
+    files: list = field(default_factory=list)
+    figures: dict = field(default_factory=dict)
+
+    def table(self) -> pd.DataFrame:
+        """``runs.csv``: one row per run."""
+        return pd.DataFrame([r.row() for r in self.runs])
+
+    def run_nearest(self, v0_m_s: float, source: str | None = None) -> RunAnalysis | None:
+        cand = [r for r in self.runs if source is None or r.run.source == source]
+        return min(cand, key=lambda r: abs(r.run.v0_m_s - v0_m_s)) if cand else None
+
+    def summary(self) -> dict:
+        """``summary.json`` as a dict (SI units; ``*_s_per_cm`` where the paper's unit)."""
+        rows = []
+        for r in self.runs:
+            row = r.row()
+            row["window_s"] = [row.pop("window_start_s"), row.pop("window_end_s")]
+            row["path"] = str(r.run.path)
+            row["fits"] = [f.to_dict() for f in r.fit_results()]
+            rows.append(row)
+        a = self.alpha
+        fa = self.forces
+        force_block = {"ok": fa.ok, "reason": fa.reason}
+        if fa.ok:
+            force_block.update({
+                "penetration_times_s": fa.penetration_times_s,
+                "v0_m_s": list(fa.fstar),
+                "F_star_inflection_N": [fa.fstar[v]["inflection"].get("F_star_N")
+                                        for v in fa.fstar],
+                "F_star_ks_N": [fa.fstar[v]["tail"].get("F_min_N") for v in fa.fstar],
+                "tail_F0_N": [fa.fstar[v]["tail"].get("F0_N") for v in fa.fstar],
+                "slope": {k: f.to_dict() for k, f in fa.slope.items()},
+                "same_distribution": fa.same_distribution.to_dict()
+                if fa.same_distribution else None,
+                "fits": {str(v): {k: f.to_dict() for k, f in d.items()}
+                         for v, d in fa.fstar.items()},
+            })
+        out = {
+            "schema": 1, "version": tool_version(),
+            "conventions": (
+                "SI units. a_m_s2 is the mean deceleration in the penetration window "
+                "(positive when the projectile slows: the paper's a_y), from a parabola fit "
+                "of y(t); a_err_m_s2 its delete-one-block jackknife error. beta is the "
+                "Whittle fit of the acceleration spectrum A f^-beta + C."),
+            "alpha_s_per_cm": a.get("alpha_s_per_cm"),
+            "alpha_err_s_per_cm": a.err("alpha_s_per_cm"),
+            "alpha_s_per_m": a.get("alpha_s_per_m"),
+            "t_stop_s": a.get("t_stop_s"), "t_stop_err_s": a.err("t_stop_s"),
+            "alpha_fit": a.to_dict(),
+            "alpha_by_source": {k: f.to_dict() for k, f in self.alpha_by_source.items()},
+            "depth_fit": self.depth.to_dict(),
+            "forces": force_block,
+            "paper": {k: list(v) if isinstance(v, tuple) else v for k, v in PAPER.items()},
+            "settings": self.settings,
+            "runs": rows,
+            "files": self.files,
+        }
+        return _clean_json(out)
+
+
+def _clean_json(obj):
+    """Plain JSON types; NaN and infinities become ``null`` (strict JSON)."""
+    if isinstance(obj, dict):
+        return {str(k): _clean_json(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple, np.ndarray)):
+        return [_clean_json(v) for v in obj]
+    if isinstance(obj, np.generic):
+        obj = obj.item()
+    if isinstance(obj, Path):
+        return str(obj)
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    return obj
+
+
+def _spectrum_rate(runs: list[Run], rate_hz):
+    if rate_hz is not None:
+        if not rate_hz > 0:
+            raise InputError(f"`rate_hz` must be > 0, got {rate_hz!r}.")
+        return float(rate_hz)
+    return min(spectra.native_rate_hz(r.trajectory) for r in runs)
+
+
+def analyse_run(run: Run, *, impact_end_s=PAPER_IMPACT_END_S, collapse_s=PAPER_COLLAPSE_S,
+                spectrum_quantity: str = "a_from_y", rate_hz: float | None = None,
+                band_hz=None, force_laws: bool = True) -> RunAnalysis:
+    """Every single-run fit of :func:`analyse`; same options."""
+    reg = find_regimes(run.trajectory, impact_end_s=impact_end_s, collapse_s=collapse_s)
+    pen = fits.fit_penetration(run.trajectory, regimes=reg)
+    stop = fits.stopping_time(run.trajectory)
+    if reg.ok:
+        spec = spectra.drag_spectrum(run.trajectory, window_s=reg.penetration_window_s,
+                                     quantity=spectrum_quantity, rate_hz=rate_hz,
+                                     band_hz=band_hz)
+    else:
+        spec = {"spectrum": None, "window_s": None, "quantity": spectrum_quantity,
+                "whittle": FitResult.failed("Whittle A f^-beta + C", reg.reason,
+                                            window_unit="Hz"),
+                "binned": FitResult.failed("log-binned least squares", reg.reason,
+                                           window_unit="Hz")}
+    laws = (fits.fit_force_laws(run.trajectory, regimes=reg) if force_laws else
+            {k: FitResult.failed(k, "force-law fits were not asked for")
+             for k in ("constant", "Katsuragi-Durian", "Poncelet")})
+    mf = fits.mean_force(run)
+    return RunAnalysis(run, reg, pen, stop, spec, laws, mf)
+
+
+def analyse_forces(runs: list[Run], *, times_s=None, tol_s: float = 2e-3,
+                   penetration_s=(PAPER_IMPACT_END_S, PAPER_COLLAPSE_S)) -> ForceAnalysis:
+    """Force distributions, F* and its slope against v0 for the runs with snapshots.
+
+    With ``times_s=None`` the paper's times are used and runs without
+    snapshots are left out (the result is false with the reason when none has
+    any); with explicit ``times_s`` every simulation run must have them.
+
+    Raises
+    ------
+    InputError
+        With explicit ``times_s``: no simulation run, or one without snapshots
+        near a requested time.
+    """
+    sims = [r for r in runs if r.is_run_folder]
+    explicit = times_s is not None
+    times = list(forces.PAPER_TIMES_S) if times_s is None else [float(t) for t in times_s]
+    if explicit:
+        if not sims:
+            raise InputError(
+                "empty selection: force distributions were asked for, but no input is a "
+                "simulation run folder with snapshots (trajectory CSVs have none).")
+        use = sims
+    else:
+        use = [r for r in sims if r.snapshots and all(
+            min(abs(s[0] - t) for s in r.snapshots) <= tol_s for t in times)]
+        if not use:
+            why = ("no simulation run folder among the inputs" if not sims else
+                   "no run has snapshots at the paper's times "
+                   + ", ".join(f"{t:g}" for t in times) + " s")
+            return ForceAnalysis(ok=False, reason=why)
+    groups: dict[float, list[Run]] = {}
+    for r in use:
+        groups.setdefault(round(r.v0_m_s, 3), []).append(r)
+    dists = {v: forces.force_distribution(g, times_s=times, tol_s=tol_s)
+             for v, g in sorted(groups.items())}
+    pen_times = [t for t in times if penetration_s[0] < t < penetration_s[1]]
+    fstar = {}
+    for v, dist in dists.items():
+        pooled = (np.concatenate([dist.forces[t] for t in pen_times]) if pen_times
+                  else np.array([]))
+        if len(pooled) == 0:
+            why = "no requested time lies in the penetration window"
+            fstar[v] = {"inflection": FitResult.failed("inflection F*", why, window_unit="N"),
+                        "tail": FitResult.failed("exponential tail", why, window_unit="N")}
+        else:
+            fstar[v] = {"inflection": forces.inflection_force(pooled),
+                        "tail": forces.fit_exponential_tail(pooled)}
+    v0s = list(fstar)
+    slope = {
+        "inflection": forces.fit_fstar_slope(
+            v0s, [fstar[v]["inflection"].get("F_star_N") for v in v0s],
+            [fstar[v]["inflection"].err("F_star_N") for v in v0s]),
+        "ks": forces.fit_fstar_slope(v0s, [fstar[v]["tail"].get("F_min_N") for v in v0s]),
+    }
+    g5 = min(dists, key=lambda v: abs(v - PAPER["fig5_v0_m_s"]))
+    if len(pen_times) >= 2:
+        t_a, t_b = pen_times[0], pen_times[-1]
+        same = forces.compare_distributions(dists[g5].forces[t_a], dists[g5].forces[t_b],
+                                            label_a=f"{t_a:g} s", label_b=f"{t_b:g} s")
+    else:
+        same = FitResult.failed("P(F) at two penetration times", "fewer than two requested "
+                                "times lie in the penetration window", window_unit="N")
+    return ForceAnalysis(groups=dists, fstar=fstar, slope=slope, same_distribution=same,
+                         penetration_times_s=pen_times)
+
+
+def analyse(inputs, *, impact_end_s=PAPER_IMPACT_END_S, collapse_s=PAPER_COLLAPSE_S,
+            spectrum_quantity: str = "a_from_y", rate_hz: float | None = None, band_hz=None,
+            force_times_s=None, force_laws: bool = True, progress: bool | None = None
+            ) -> Comparison:
+    """Analyse trajectories and simulation runs side by side.
+
+    Parameters
+    ----------
+    inputs : sequence of str, Path or Run
+        Trajectory CSVs (JSON sidecar beside each) and run folders.
+    impact_end_s, collapse_s : float or None, keyword-only
+        Regime boundaries for every fit; ``None`` detects them per run
+        (:func:`compare.regimes.find_regimes`). Default the paper's 0.02, 0.15 s.
+    spectrum_quantity : {"a_from_y", "a", "F"}, keyword-only
+        What the spectrum is taken of (:func:`compare.spectra.acceleration_series`).
+    rate_hz : float, optional, keyword-only
+        Common sampling rate of the spectra; default the lowest rate among the
+        inputs, so experiment and simulation pass the same sampling and differentiation.
+    band_hz : (float, float), optional, keyword-only
+        Band of the power-law fits; default ``(2 NW/T, min(rate/4, 1 kHz))``.
+    force_times_s : sequence of float, optional, keyword-only
+        Times of P(F, t). Default: the paper's, for runs that have them.
+    force_laws : bool, keyword-only
+        Fit Katsuragi-Durian and Poncelet laws.
+    progress : bool, optional, keyword-only
+        Progress bar on stderr; default when stderr is a terminal.
+
+    Returns
+    -------
+    Comparison
+
+    Raises
+    ------
+    InputError
+        For bad input (see :func:`compare._runs.load_inputs`) and for force
+        distributions asked of runs without snapshots.
+    """
+    if isinstance(inputs, (str, Path, Run)):
+        inputs = [inputs]
+    inputs = list(inputs)
+    paths = [x for x in inputs if not isinstance(x, Run)]
+    runs = [x for x in inputs if isinstance(x, Run)] + (load_inputs(paths) if paths else [])
+    if not runs:
+        raise InputError("empty selection: no trajectory or run folder was given.")
+    rate = _spectrum_rate(runs, rate_hz)
+    import sys
+
+    from tqdm.auto import tqdm
+
+    disable = (not sys.stderr.isatty()) if progress is None else not progress
+    done = [analyse_run(r, impact_end_s=impact_end_s, collapse_s=collapse_s,
+                        spectrum_quantity=spectrum_quantity, rate_hz=rate, band_hz=band_hz,
+                        force_laws=force_laws)
+            for r in tqdm(runs, desc="compare", unit="run", disable=disable, file=sys.stderr)]
+    v0 = [r.run.v0_m_s for r in done]
+    dec = [r.penetration.decel_m_s2 for r in done]
+    err = [r.penetration.decel_err_m_s2 for r in done]
+    alpha = fits.fit_alpha(v0, dec, err)
+    by_source = {}
+    for src in sorted({r.run.source for r in done}):
+        sel = [i for i, r in enumerate(done) if r.run.source == src]
+        by_source[src] = fits.fit_alpha([v0[i] for i in sel], [dec[i] for i in sel],
+                                        [err[i] for i in sel])
+    depth = fits.fit_depth_vs_v0(v0, [r.stopping.get("depth_m") for r in done])
+    fa = analyse_forces(runs, times_s=force_times_s)
+    settings = {"impact_end_s": impact_end_s, "collapse_s": collapse_s,
+                "spectrum_quantity": spectrum_quantity, "spectrum_rate_hz": rate,
+                "band_hz": list(band_hz) if band_hz is not None else None,
+                "force_times_s": list(force_times_s) if force_times_s is not None else None,
+                "force_laws": force_laws, "g_m_s2": fits.G_M_S2}
+    return Comparison(done, alpha, by_source, depth, fa, settings)
+
+
+def write_outputs(comp: Comparison, out, *, figures: bool = True) -> Comparison:
+    """Write ``summary.json``, ``runs.csv`` and (``figures``) the figures into ``out``."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    files = []
+    if figures:
+        from compare import figures as figs
+
+        comp.figures = figs.draw_all(comp, out / "figures")
+        files += [str(p.relative_to(out)) for f in comp.figures.values() if f.ok
+                  for p in f.paths]
+    with atomic_path(out / "runs.csv") as tmp:
+        comp.table().to_csv(tmp, index=False, float_format="%.8g")
+    files += ["runs.csv", "summary.json"]
+    comp.files = files
+    write_json(out / "summary.json", comp.summary())
+    return comp
+
+
+def compare_runs(inputs, *, out, figures: bool = True, **options) -> Comparison:
+    """The ``granimpact compare`` command: analyse, then write the results.
+
+    Parameters
+    ----------
+    inputs : sequence of str or Path
+        Trajectory CSVs and run folders.
+    out : str or Path, keyword-only
+        Output folder: ``summary.json``, ``runs.csv``, ``figures/figN.png|svg``.
+    figures : bool, keyword-only
+    **options
+        As :func:`analyse`.
+
+    Returns
+    -------
+    Comparison
+
+    Example
+    -------
+    >>> comp = compare_runs(["drop1.csv", "runs/v238"], out="cmp")      # doctest: +SKIP
+    >>> comp.alpha["alpha_s_per_cm"]                                    # doctest: +SKIP
+    0.0064
+    """
+    comp = analyse(inputs, **options)
+    return write_outputs(comp, out, figures=figures)

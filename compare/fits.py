@@ -1,0 +1,588 @@
+"""The paper's fits of the projectile's motion, and force laws beyond it.
+
+Pica Ciamarra et al. (PRL 92, 194301, 2004) find that in the penetration
+regime y(t) is a parabola and v(t) a line: the mean deceleration is constant,
+and proportional to the impact speed, ``a = alpha v0 g`` with
+``alpha = 0.0064 +- 0.0001 s/cm``, so every projectile stops after
+``1/(alpha g) ~ 0.15 s``. This module fits those, tests whether a(t) is
+really flat in the window, measures each run's stopping time and depth, and
+fits two later force laws to the same runs, compared by AIC:
+
+- Katsuragi and Durian (Nature Physics 3, 420, 2007): ``m z'' = m g - m z'^2/d1 - k z``
+- Poncelet: ``m z'' = m g - b z'^2 - f0``
+
+Sign convention: the trajectory columns are positive downward, so a slowing
+projectile has ``a_m_s2 < 0``; every *deceleration* here (``decel_m_s2``,
+and ``a`` of ``a = alpha v0 g``) is the paper's a_y, positive when it slows.
+Every result is a :class:`~compare._result.FitResult` stating its window.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+from scipy import integrate, optimize, stats
+
+from compare._result import FitResult
+from compare.regimes import Regimes, _table, find_regimes
+from granimpact.errors import InputError
+
+G_M_S2 = 9.81
+"""Gravity used throughout, m/s^2."""
+
+PAPER_FORCE_WINDOW_S = (0.100, 0.108)
+"""The paper's Fig. 4 window, where the mean force on the projectile was 0.57 N."""
+
+_MIN_POINTS = 8
+
+
+def _window(data: pd.DataFrame, window_s) -> pd.DataFrame:
+    lo, hi = window_s
+    t = data["t_s"].to_numpy(float)
+    return data[(t >= lo) & (t <= hi)]
+
+
+def _resolve_window(traj, regimes, window_s) -> tuple[tuple[float, float] | None, str]:
+    """The penetration window to use: explicit, from ``regimes``, or the paper's."""
+    if window_s is not None:
+        lo, hi = map(float, window_s)
+        if not (np.isfinite(lo) and np.isfinite(hi) and hi > lo):
+            raise InputError(f"`window_s` must be (start, end) in s with end > start, got "
+                             f"{window_s!r}.")
+        return (lo, hi), ""
+    reg = regimes if isinstance(regimes, Regimes) else find_regimes(traj)
+    if not reg.ok:
+        return None, reg.reason
+    return reg.penetration_window_s, ""
+
+
+def _ols(X: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, float, int]:
+    """Least squares with the usual covariance s^2 (X^T X)^-1."""
+    coef, *_ = np.linalg.lstsq(X, y, rcond=None)
+    resid = y - X @ coef
+    dof = len(y) - X.shape[1]
+    s2 = float(resid @ resid) / dof if dof > 0 else math.nan
+    cov = s2 * np.linalg.pinv(X.T @ X)
+    return coef, cov, s2, dof
+
+
+@dataclass(frozen=True)
+class PenetrationFit:
+    """The penetration-regime fits of one trajectory.
+
+    Attributes
+    ----------
+    parabola : FitResult
+        ``y = y_c + v_c tau - decel tau^2 / 2`` with ``tau = t - t_c`` (window
+        centre); params ``decel_m_s2``, ``v_c_m_s``, ``y_c_m``, errors from least squares.
+    line : FitResult
+        ``v = v_c - decel tau``; params ``decel_m_s2``, ``v_c_m_s``.
+    flatness : FitResult
+        Deceleration in ``n_blocks`` consecutive blocks, and a line through
+        them: params ``decel_m_s2`` (mean of blocks), ``slope_m_s3``,
+        ``relative_change`` (over the window); stats ``p_value`` (two-sided,
+        slope = 0), ``flat`` (p > 0.05), ``block_t_s``, ``block_decel_m_s2``.
+    """
+
+    parabola: FitResult
+    line: FitResult
+    flatness: FitResult
+
+    def __bool__(self) -> bool:
+        return self.parabola.ok
+
+    @property
+    def window_s(self):
+        return self.parabola.window
+
+    @property
+    def decel_m_s2(self) -> float:
+        """Mean deceleration (parabola fit), m/s^2, positive when slowing."""
+        return self.parabola.get("decel_m_s2")
+
+    @property
+    def decel_err_m_s2(self) -> float:
+        """Its standard error: the delete-one-block jackknife of the parabola fit
+        (``parabola.stats["decel_jackknife_err_m_s2"]``), which counts the
+        drag's correlated fluctuations as well as measurement noise; the
+        least-squares error when the window is too short for blocks."""
+        jk = self.parabola.stats.get("decel_jackknife_err_m_s2", math.nan) if self else math.nan
+        return jk if np.isfinite(jk) else self.parabola.err("decel_m_s2")
+
+    @property
+    def reason(self) -> str:
+        return self.parabola.reason
+
+
+def fit_penetration(traj, *, regimes: Regimes | None = None, window_s=None,
+                    n_blocks: int = 8, n_jackknife: int = 4) -> PenetrationFit:
+    """Fit the penetration regime: parabola y(t), line v(t), and a flatness test of a(t).
+
+    Parameters
+    ----------
+    traj : Trajectory, Run or pandas.DataFrame
+        Columns ``t_s``, ``y_m``, ``v_m_s`` (SI, positive downward).
+    regimes : Regimes, optional, keyword-only
+        Boundaries from :func:`~compare.regimes.find_regimes`; by default
+        found with the paper's defaults (0.02-0.15 s).
+    window_s : (float, float), optional, keyword-only
+        Explicit window, s; overrides ``regimes``.
+    n_blocks : int, keyword-only
+        Blocks for the flatness test.
+    n_jackknife : int, keyword-only
+        Blocks deleted one at a time for the error of the mean deceleration.
+
+    Returns
+    -------
+    PenetrationFit
+        Three :class:`FitResult`; all false with the reason when there is no
+        penetration window.
+
+    Notes
+    -----
+    The paper's claim is that the mean acceleration is constant. The
+    flatness test fits v(t) by a line in each of ``n_blocks`` consecutive
+    blocks of the window, and a line ``decel(t) = d0 + s t`` through the
+    block decelerations; ``p_value`` is the two-sided Student t probability
+    of ``s`` under ``s = 0`` with ``n_blocks - 2`` degrees of freedom.
+    Blocks, not samples, because the drag fluctuates with an f^-2 spectrum:
+    neighbouring samples of a(t) are strongly correlated and a per-sample
+    test would call every real trajectory non-flat.
+
+    The error of the mean deceleration is a delete-one-block jackknife of
+    the parabola fit (``n_jackknife`` blocks). It is right for measurement
+    noise; for drag fluctuations whose memory is not much shorter than a
+    block (window/4, about 30 ms) it is too small: on synthetic drag with an
+    f^-2.1 spectrum above a 15 Hz corner it underestimates the scatter
+    between realizations about 2.4 times. Across runs, :func:`fit_alpha`
+    scales its error by the reduced chi-square, which absorbs this.
+
+    Example
+    -------
+    >>> pen = fit_penetration(traj)                    # doctest: +SKIP
+    >>> pen.decel_m_s2, pen.decel_err_m_s2, pen.flatness.stats["flat"]   # doctest: +SKIP
+    (14.9, 0.2, True)
+    """
+    if not isinstance(n_blocks, (int, np.integer)) or n_blocks < 3:
+        raise InputError(f"`n_blocks` must be an integer >= 3, got {n_blocks!r}.")
+    data, name = _table(traj)
+    win, why = _resolve_window(traj, regimes, window_s)
+    names = ("parabola y(t)", "line v(t)", "flatness of a(t)")
+    if win is None:
+        return PenetrationFit(*(FitResult.failed(n, why) for n in names))
+    d = _window(data, win)
+    d = d[np.isfinite(d["y_m"]) & np.isfinite(d["v_m_s"])]
+    n = len(d)
+    if n < _MIN_POINTS:
+        why = (f"no penetration window: only {n} points between {win[0]:.4g} and "
+               f"{win[1]:.4g} s in {name} (need {_MIN_POINTS})")
+        return PenetrationFit(*(FitResult.failed(x, why, window=win, n=n) for x in names))
+    t = d["t_s"].to_numpy(float)
+    tc = 0.5 * (t[0] + t[-1])
+    tau = t - tc
+    y = d["y_m"].to_numpy(float)
+    v = d["v_m_s"].to_numpy(float)
+    X = np.column_stack([np.ones_like(tau), tau, tau**2])
+    c, cov, s2, _ = _ols(X, y)
+    # Delete-one-block jackknife: blocks longer than the fluctuations' memory.
+    groups = np.minimum((tau - tau[0]) / (tau[-1] - tau[0] + 1e-300) * n_jackknife,
+                        n_jackknife - 1).astype(int)
+    jk = []
+    for g in range(n_jackknife):
+        keep = groups != g
+        if keep.sum() >= 4:
+            jk.append(-2 * np.linalg.lstsq(X[keep], y[keep], rcond=None)[0][2])
+    jk = np.array(jk)
+    jk_err = (math.sqrt((len(jk) - 1) / len(jk) * float(np.sum((jk - jk.mean()) ** 2)))
+              if len(jk) >= 3 else math.nan)
+    parabola = FitResult(
+        name="parabola y(t)", ok=True, window=win, n=n,
+        params={"decel_m_s2": -2 * c[2], "v_c_m_s": c[1], "y_c_m": c[0], "t_c_s": tc},
+        errors={"decel_m_s2": 2 * math.sqrt(cov[2, 2]), "v_c_m_s": math.sqrt(cov[1, 1]),
+                "y_c_m": math.sqrt(cov[0, 0])},
+        stats={"rms_residual_m": math.sqrt(s2), "decel_jackknife_err_m_s2": jk_err,
+               "n_jackknife": n_jackknife},
+    )
+    X = np.column_stack([np.ones_like(tau), tau])
+    c, cov, s2, _ = _ols(X, v)
+    line = FitResult(
+        name="line v(t)", ok=True, window=win, n=n,
+        params={"decel_m_s2": -c[1], "v_c_m_s": c[0], "t_c_s": tc},
+        errors={"decel_m_s2": math.sqrt(cov[1, 1]), "v_c_m_s": math.sqrt(cov[0, 0])},
+        stats={"rms_residual_m_s": math.sqrt(s2)},
+    )
+    flatness = _flatness(t, v, win, n_blocks)
+    return PenetrationFit(parabola, line, flatness)
+
+
+def _flatness(t, v, win, n_blocks) -> FitResult:
+    edges = np.linspace(win[0], win[1], n_blocks + 1)
+    bt, bd = [], []
+    for lo, hi in zip(edges[:-1], edges[1:], strict=True):
+        m = (t >= lo) & (t <= hi)
+        if m.sum() < 3:
+            continue
+        slope = np.polyfit(t[m], v[m], 1)[0]
+        bt.append(t[m].mean())
+        bd.append(-slope)
+    bt, bd = np.array(bt), np.array(bd)
+    if len(bt) < 3:
+        return FitResult.failed(
+            "flatness of a(t)", f"too few points for {n_blocks} blocks of at least 3 samples "
+            f"in {win[0]:.4g}-{win[1]:.4g} s", window=win, n=len(t))
+    X = np.column_stack([np.ones_like(bt), bt - bt.mean()])
+    c, cov, _, dof = _ols(X, bd)
+    se = math.sqrt(cov[1, 1]) if dof > 0 else math.nan
+    tstat = c[1] / se if se > 0 else math.inf * np.sign(c[1])
+    p = float(2 * stats.t.sf(abs(tstat), dof)) if dof > 0 and np.isfinite(tstat) else math.nan
+    mean = float(bd.mean())
+    span = win[1] - win[0]
+    return FitResult(
+        name="flatness of a(t)", ok=True, window=win, n=len(t),
+        params={"decel_m_s2": mean, "slope_m_s3": c[1],
+                "relative_change": c[1] * span / mean if mean else math.nan},
+        errors={"decel_m_s2": float(bd.std(ddof=1) / math.sqrt(len(bd))), "slope_m_s3": se},
+        stats={"p_value": p, "flat": bool(p > 0.05) if np.isfinite(p) else False,
+               "n_blocks": len(bt), "block_t_s": bt.tolist(), "block_decel_m_s2": bd.tolist()},
+    )
+
+
+def fit_alpha(v0_m_s, decel_m_s2, decel_err_m_s2=None, *, g_m_s2: float = G_M_S2) -> FitResult:
+    """Fit ``a = alpha v0 g`` through the origin across runs.
+
+    Parameters
+    ----------
+    v0_m_s : array_like, shape (n,)
+        Impact speeds, m/s.
+    decel_m_s2 : array_like, shape (n,)
+        Mean decelerations in the penetration window, m/s^2 (positive).
+    decel_err_m_s2 : array_like, shape (n,), optional
+        Their standard errors; weights ``1/err^2`` when given.
+    g_m_s2 : float, keyword-only
+        Gravity, m/s^2.
+
+    Returns
+    -------
+    FitResult
+        params ``alpha_s_per_m``, ``alpha_s_per_cm`` (the paper's unit) and
+        ``t_stop_s = 1/(alpha g)``, each with its error; window is the range
+        of v0 (``window_unit="m/s"``). False with the reason for fewer than
+        one usable run.
+
+    Notes
+    -----
+    Weighted least squares through the origin: ``alpha g = sum(w v0 a) /
+    sum(w v0^2)``. Its error is ``sqrt(chi2_red / sum(w v0^2)) / g`` with
+    ``chi2_red`` floored at 1 (errors never shrink below what the runs'
+    own errors give); without errors, the residual scatter sets it. The
+    paper: ``alpha = 0.0064 +- 0.0001 s/cm``, ``1/(alpha g) ~ 0.15 s``.
+
+    Example
+    -------
+    >>> fit_alpha([1.12, 2.38], [7.0, 14.9], [0.2, 0.3])["alpha_s_per_cm"]   # doctest: +SKIP
+    0.0064
+    """
+    x = np.atleast_1d(np.asarray(v0_m_s, float))
+    y = np.atleast_1d(np.asarray(decel_m_s2, float))
+    if x.shape != y.shape:
+        raise InputError(f"`v0_m_s` and `decel_m_s2` must have the same length, got "
+                         f"{x.size} and {y.size}.")
+    if decel_err_m_s2 is None:
+        e = np.ones_like(x)
+        weighted = False
+    else:
+        e = np.atleast_1d(np.asarray(decel_err_m_s2, float))
+        if e.shape != x.shape:
+            raise InputError(f"`decel_err_m_s2` must have {x.size} values, got {e.size}.")
+        weighted = True
+    ok = np.isfinite(x) & np.isfinite(y) & np.isfinite(e) & (e > 0) & (x > 0)
+    x, y, e = x[ok], y[ok], e[ok]
+    n = len(x)
+    if n == 0:
+        return FitResult.failed("alpha: a = alpha v0 g", "no run has a penetration fit",
+                                window_unit="m/s")
+    w = 1 / e**2
+    sxx = float(np.sum(w * x * x))
+    k = float(np.sum(w * x * y)) / sxx
+    resid = y - k * x
+    chi2 = float(np.sum(w * resid**2))
+    if weighted:
+        scale = max(chi2 / (n - 1), 1.0) if n > 1 else 1.0
+        k_err = math.sqrt(scale / sxx)
+    elif n > 1:
+        k_err = math.sqrt(chi2 / (n - 1) / sxx)
+    else:
+        k_err = math.nan
+    alpha = k / g_m_s2
+    alpha_err = k_err / g_m_s2
+    t_stop = 1 / (alpha * g_m_s2) if alpha > 0 else math.nan
+    return FitResult(
+        name="alpha: a = alpha v0 g", ok=True, window=(float(x.min()), float(x.max())),
+        window_unit="m/s", n=n,
+        params={"alpha_s_per_m": alpha, "alpha_s_per_cm": alpha / 100, "t_stop_s": t_stop},
+        errors={"alpha_s_per_m": alpha_err, "alpha_s_per_cm": alpha_err / 100,
+                "t_stop_s": t_stop * alpha_err / alpha if alpha > 0 else math.nan},
+        stats={"chi2": chi2, "dof": n - 1, "weighted": weighted, "g_m_s2": g_m_s2},
+    )
+
+
+def stopping_time(traj, *, v_frac: float = 0.05, smooth_s: float = 0.005) -> FitResult:
+    """A run's measured stopping time and penetration depth.
+
+    Parameters
+    ----------
+    traj : Trajectory or Run
+        Needs ``t_s``, ``y_m``, ``v_m_s`` and the sidecar's ``v0_m_s``.
+    v_frac : float, keyword-only
+        The projectile counts as stopped when v (smoothed) first falls below
+        ``v_frac * v0`` after impact.
+    smooth_s : float, keyword-only
+        Running-median window for v, s (tracking noise).
+
+    Returns
+    -------
+    FitResult
+        params ``t_stop_s`` (interpolated crossing) and ``depth_m`` (y then);
+        stats ``final_depth_m`` (y at the record's end). False with the
+        reason if v never falls that low in the record.
+    """
+    if not 0 < v_frac < 1:
+        raise InputError(f"`v_frac` must be between 0 and 1, got {v_frac!r}.")
+    data, name = _table(traj)
+    v0 = float(traj.v0_m_s) if hasattr(traj, "v0_m_s") else float(data["v_m_s"].iloc[0])
+    d = data[data["t_s"] >= 0]
+    d = d[np.isfinite(d["v_m_s"]) & np.isfinite(d["y_m"])]
+    if len(d) < 3:
+        return FitResult.failed("stopping time", f"no impact: fewer than 3 points after "
+                                f"impact in {name}")
+    t = d["t_s"].to_numpy(float)
+    dt = float(np.median(np.diff(t)))
+    k = max(1, int(round(smooth_s / dt)) | 1)
+    vs = pd.Series(d["v_m_s"].to_numpy(float)).rolling(k, center=True, min_periods=1).median()
+    vs = vs.to_numpy()
+    thr = v_frac * v0
+    below = np.nonzero(vs < thr)[0]
+    y = d["y_m"].to_numpy(float)
+    win = (float(t[0]), float(t[-1]))
+    if len(below) == 0:
+        return FitResult.failed(
+            "stopping time", f"the projectile never slowed below {v_frac:g} v0 = {thr:.3g} m/s "
+            f"before the record ends at {t[-1]:.4g} s", window=win, n=len(t))
+    i = int(below[0])
+    if i == 0:
+        ts, ys = t[0], y[0]
+    else:
+        f = (vs[i - 1] - thr) / (vs[i - 1] - vs[i])
+        ts = t[i - 1] + f * (t[i] - t[i - 1])
+        ys = y[i - 1] + f * (y[i] - y[i - 1])
+    return FitResult(
+        name="stopping time", ok=True, window=win, n=len(t),
+        params={"t_stop_s": float(ts), "depth_m": float(ys)},
+        errors={"t_stop_s": dt},
+        stats={"final_depth_m": float(y[-1]), "v_frac": v_frac},
+    )
+
+
+def fit_depth_vs_v0(v0_m_s, depth_m) -> FitResult:
+    """Penetration depth against impact speed: a line through the origin.
+
+    The paper: since the deceleration is ``alpha v0 g``, the depth grows
+    linearly with v0. Returns params ``slope_s`` (m per m/s) with its error.
+    """
+    x = np.asarray(v0_m_s, float)
+    y = np.asarray(depth_m, float)
+    ok = np.isfinite(x) & np.isfinite(y)
+    x, y = x[ok], y[ok]
+    if len(x) < 2:
+        return FitResult.failed("depth against v0", f"needs at least 2 runs with a measured "
+                                f"depth, got {len(x)}", window_unit="m/s", n=len(x))
+    k = float(x @ y / (x @ x))
+    r = y - k * x
+    err = math.sqrt(float(r @ r) / (len(x) - 1) / float(x @ x))
+    return FitResult(name="depth against v0", ok=True, window=(float(x.min()), float(x.max())),
+                     window_unit="m/s", n=len(x), params={"slope_s": k}, errors={"slope_s": err})
+
+
+def mean_force(traj, *, window_s=PAPER_FORCE_WINDOW_S, mass_kg: float | None = None,
+               g_m_s2: float = G_M_S2) -> FitResult:
+    """Mean vertical force of the grains on the projectile over a window.
+
+    Uses the ``F_N`` column (simulation); without it, ``m (g - a)`` from the
+    acceleration and the projectile's mass (``mass_kg`` or the sidecar's
+    ``projectile_mass_kg``). The paper: 0.57 N over 0.100-0.108 s at v0 =
+    238 cm/s (its Fig. 4). The error is the scatter of 4 sub-window means
+    over 2.
+
+    Returns
+    -------
+    FitResult
+        params ``F_N``; stats ``method`` (``"F_N"`` or ``"m(g-a)"``).
+    """
+    data, name = _table(traj)
+    lo, hi = map(float, window_s)
+    d = _window(data, (lo, hi))
+    if len(d) < 4:
+        return FitResult.failed("mean force", f"only {len(d)} points in {lo:g}-{hi:g} s",
+                                window=(lo, hi), n=len(d))
+    if "F_N" in d.columns and np.isfinite(d["F_N"]).all():
+        f = d["F_N"].to_numpy(float)
+        method = "F_N"
+    else:
+        meta = getattr(traj, "meta", {}) or {}
+        m = mass_kg if mass_kg is not None else meta.get("projectile_mass_kg")
+        if m is None:
+            return FitResult.failed(
+                "mean force", "no F_N column and no projectile mass (pass mass_kg)",
+                window=(lo, hi), n=len(d))
+        f = float(m) * (g_m_s2 - d["a_m_s2"].to_numpy(float))
+        method = "m(g-a)"
+    parts = [p.mean() for p in np.array_split(f, 4)]
+    return FitResult(name="mean force", ok=True, window=(lo, hi), n=len(f),
+                     params={"F_N": float(f.mean())},
+                     errors={"F_N": float(np.std(parts, ddof=1) / 2)}, stats={"method": method})
+
+
+# --- force laws beyond the paper -------------------------------------------------------
+
+def _rhs_kd(g):
+    def f(_t, s, c, kappa):
+        return [s[1], g - c * s[1] ** 2 - kappa * s[0]]
+    return f
+
+
+def _rhs_poncelet(g):
+    def f(_t, s, c, f0):
+        return [s[1], g - c * s[1] ** 2 - f0]
+    return f
+
+
+def _integrate(rhs, tau, y0, u0, p):
+    sol = integrate.solve_ivp(rhs, (0.0, tau[-1]), [y0, u0], t_eval=tau, args=tuple(p),
+                              rtol=1e-8, atol=1e-11, method="RK45")
+    if not sol.success or sol.y.shape[1] != len(tau):
+        return np.full_like(tau, np.nan)
+    return sol.y[0]
+
+
+def fit_force_laws(traj, *, regimes: Regimes | None = None, window_s=None,
+                   g_m_s2: float = G_M_S2, max_points: int = 600) -> dict[str, FitResult]:
+    """Fit constant deceleration, Katsuragi-Durian and Poncelet laws to y(t); compare by AIC.
+
+    Parameters
+    ----------
+    traj : Trajectory or Run
+        Columns ``t_s``, ``y_m``, ``v_m_s``.
+    regimes, window_s : keyword-only
+        The window, as for :func:`fit_penetration` (default: the paper's 0.02-0.15 s).
+    g_m_s2 : float, keyword-only
+    max_points : int, keyword-only
+        The window is subsampled evenly to at most this many points.
+
+    Returns
+    -------
+    dict of str -> FitResult
+        Keys ``"constant"``, ``"Katsuragi-Durian"``, ``"Poncelet"``. params:
+        constant ``decel_m_s2``; Katsuragi-Durian ``d1_m`` and ``k_over_m_1_s2``;
+        Poncelet ``b_over_m_1_m`` and ``f0_over_m_m_s2``; all also ``y_start_m``
+        and ``v_start_m_s`` (free initial conditions at the window's start).
+        stats ``aic``, ``delta_aic`` (to the best of the three), ``rms_m``.
+
+    Notes
+    -----
+    Each law is integrated from the window's start (``scipy.integrate.solve_ivp``,
+    RK45, rtol 1e-8) with free initial depth and speed, and fitted to y(t) by
+    bounded least squares (``scipy.optimize.least_squares``)::
+
+        constant           z'' = -a
+        Katsuragi-Durian   z'' = g - z'^2 / d1 - (k/m) z        (d1 > 0, k >= 0)
+        Poncelet           z'' = g - (b/m) z'^2 - f0/m          (b >= 0)
+
+    ``AIC = n ln(RSS/n) + 2 p`` with p free parameters (3, 4, 4). It assumes
+    independent residuals: a difference of a few units means little when
+    y(t) carries the drag's correlated fluctuations.
+    """
+    data, name = _table(traj)
+    win, why = _resolve_window(traj, regimes, window_s)
+    keys = ("constant", "Katsuragi-Durian", "Poncelet")
+    if win is None:
+        return {k: FitResult.failed(k, why) for k in keys}
+    d = _window(data, win)
+    d = d[np.isfinite(d["y_m"])]
+    if len(d) < _MIN_POINTS + 2:
+        why = f"only {len(d)} points in {win[0]:.4g}-{win[1]:.4g} s in {name}"
+        return {k: FitResult.failed(k, why, window=win, n=len(d)) for k in keys}
+    if len(d) > max_points:
+        d = d.iloc[np.linspace(0, len(d) - 1, max_points).round().astype(int)]
+    t = d["t_s"].to_numpy(float)
+    y = d["y_m"].to_numpy(float)
+    tau = t - t[0]
+    n = len(t)
+    # Start from the parabola through the window.
+    c2, c1, c0 = np.polyfit(tau, y, 2)
+    a0 = -2 * c2
+    scale_y = max(float(np.ptp(y)), 1e-6)
+    out: dict[str, FitResult] = {}
+
+    def finish(key, res, pnames, k_params, transform):
+        if not res.success or not np.all(np.isfinite(res.fun)):
+            return FitResult.failed(key, f"least squares did not converge ({res.message})",
+                                    window=win, n=n)
+        rss = float(np.sum((res.fun * scale_y) ** 2))
+        J = res.jac * scale_y
+        try:
+            cov = np.linalg.pinv(J.T @ J) * rss / max(n - k_params, 1)
+            perr = np.sqrt(np.clip(np.diag(cov), 0, None))
+        except np.linalg.LinAlgError:
+            perr = np.full(k_params, np.nan)
+        params, errors = transform(res.x, perr)
+        return FitResult(key, ok=True, window=win, n=n, params=params, errors=errors,
+                         stats={"rss_m2": rss, "aic": n * math.log(max(rss, 1e-300) / n)
+                                + 2 * k_params, "rms_m": math.sqrt(rss / n)})
+
+    def res_const(p):
+        return (p[0] + p[1] * tau - 0.5 * p[2] * tau**2 - y) / scale_y
+
+    r = optimize.least_squares(res_const, [c0, c1, a0], x_scale=[scale_y, 1.0, 10.0])
+    out["constant"] = finish("constant", r, None, 3, lambda x, e: (
+        {"y_start_m": x[0], "v_start_m_s": x[1], "decel_m_s2": x[2]},
+        {"y_start_m": e[0], "v_start_m_s": e[1], "decel_m_s2": e[2]}))
+
+    kd = _rhs_kd(g_m_s2)
+    y_start = max(c0, 1e-4)
+    u_start = max(c1, 1e-3)
+    c_guess = 0.5 * (g_m_s2 + a0) / u_start**2
+    k_guess = 0.5 * (g_m_s2 + a0) / y_start
+    r = optimize.least_squares(
+        lambda p: (_integrate(kd, tau, p[0], p[1], p[2:]) - y) / scale_y,
+        [c0, c1, max(c_guess, 1e-3), max(k_guess, 1e-3)],
+        bounds=([-np.inf, -np.inf, 0.0, 0.0], np.inf),
+        x_scale=[scale_y, 1.0, max(abs(c_guess), 0.1), max(abs(k_guess), 1.0)])
+
+    def kd_transform(x, e):
+        c = x[2]
+        d1 = 1 / c if c > 0 else math.inf
+        return ({"y_start_m": x[0], "v_start_m_s": x[1], "d1_m": d1, "k_over_m_1_s2": x[3]},
+                {"y_start_m": e[0], "v_start_m_s": e[1],
+                 "d1_m": e[2] / c**2 if c > 0 else math.nan, "k_over_m_1_s2": e[3]})
+
+    out["Katsuragi-Durian"] = finish("Katsuragi-Durian", r, None, 4, kd_transform)
+
+    po = _rhs_poncelet(g_m_s2)
+    r = optimize.least_squares(
+        lambda p: (_integrate(po, tau, p[0], p[1], p[2:]) - y) / scale_y,
+        [c0, c1, 1e-3, g_m_s2 + a0], bounds=([-np.inf, -np.inf, 0.0, -np.inf], np.inf),
+        x_scale=[scale_y, 1.0, 0.1, 10.0])
+    out["Poncelet"] = finish("Poncelet", r, None, 4, lambda x, e: (
+        {"y_start_m": x[0], "v_start_m_s": x[1], "b_over_m_1_m": x[2], "f0_over_m_m_s2": x[3]},
+        {"y_start_m": e[0], "v_start_m_s": e[1], "b_over_m_1_m": e[2], "f0_over_m_m_s2": e[3]}))
+
+    aics = [f.stats["aic"] for f in out.values() if f.ok]
+    best = min(aics) if aics else math.nan
+    for k, f in list(out.items()):
+        if f.ok:
+            out[k] = FitResult(f.name, True, f.params, f.errors, f.window, f.window_unit, f.n,
+                               {**f.stats, "delta_aic": f.stats["aic"] - best}, "")
+    return out

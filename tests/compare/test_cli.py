@@ -1,0 +1,169 @@
+"""The compare and report subcommands: outputs, bad input as exit status 2, --simulate."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import types
+from dataclasses import dataclass
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+import compare._cli as ccli
+from compare._synthetic import synthetic_trajectory, write_synthetic_run
+from compare.schema import Trajectory, read_trajectory, write_trajectory
+from granimpact import cli
+from granimpact.errors import InputError
+
+
+def _parser():
+    p = argparse.ArgumentParser(prog="granimpact")
+    ccli.register(p.add_subparsers(dest="command"))
+    return p
+
+
+@pytest.fixture
+def main(monkeypatch):
+    """granimpact.cli.main with only this package's subcommands registered."""
+    monkeypatch.setattr(cli, "_COMMAND_MODULES", ("compare._cli",))
+    return cli.main
+
+
+def test_compare_writes_summary_runs_and_figures(sim_runs, exp_trajs, tmp_path, main, capsys):
+    out = tmp_path / "out"
+    rc = main(["compare", str(sim_runs[1]), str(sim_runs[3]), str(exp_trajs[1]), "--out",
+               str(out), "--no-force-laws", "--no-progress"])
+    assert rc == 0
+    assert "alpha" in capsys.readouterr().out
+    text = (out / "summary.json").read_text()
+    assert "NaN" not in text and "Infinity" not in text  # strict JSON
+    s = json.loads(text)
+    for key in ("alpha_s_per_cm", "alpha_err_s_per_cm", "t_stop_s", "runs"):
+        assert key in s
+    assert s["alpha_s_per_cm"] == pytest.approx(0.0064, abs=4 * s["alpha_err_s_per_cm"] + 1e-5)
+    names = {r["name"] for r in s["runs"]}
+    assert names == {"sim112", "sim238", "drop238"}
+    for r in s["runs"]:
+        for key in ("name", "source", "v0_m_s", "a_m_s2", "a_err_m_s2", "beta", "beta_err"):
+            assert key in r
+        assert r["window_s"] == [0.02, 0.15]
+    drop = next(r for r in s["runs"] if r["name"] == "drop238")
+    assert drop["source"] == "tracking" and drop["v0_m_s"] == pytest.approx(2.38)
+    assert drop["a_m_s2"] == pytest.approx(0.64 * 2.38 * 9.81, rel=0.01)
+    table = pd.read_csv(out / "runs.csv")
+    assert len(table) == 3 and "a_err_m_s2" in table.columns
+    for n in (1, 2, 3, 4, 5):
+        assert (out / "figures" / f"fig{n}.png").stat().st_size > 1000
+        assert (out / "figures" / f"fig{n}.svg").exists()
+    assert "figures/fig2.png" in s["files"]
+
+
+def test_options_reach_the_fits(sim_runs, tmp_path, main):
+    out = tmp_path / "o"
+    rc = main(["compare", str(sim_runs[3]), "--out", str(out), "--impact-end-s", "0.03",
+               "--collapse-s", "data", "--band-hz", "50", "800", "--no-figures",
+               "--no-force-laws", "--force-times-s", "0.05", "0.12", "--no-progress"])
+    assert rc == 0
+    s = json.loads((out / "summary.json").read_text())
+    r = s["runs"][0]
+    assert r["window_s"][0] == 0.03
+    assert r["window_s"][1] == pytest.approx(r["detected_collapse_s"])
+    whittle = next(f for f in r["fits"] if f["name"].startswith("Whittle"))
+    assert whittle["window"] == [50.0, 800.0]
+    assert s["forces"]["penetration_times_s"] == [0.05, 0.12]
+    assert not (out / "figures").exists()
+
+
+def _run_bad(main, capsys, argv):
+    rc = main(argv)
+    err = capsys.readouterr().err
+    assert rc == 2
+    assert "Traceback" not in err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1
+    return lines[0]
+
+
+def test_bad_input_exit_status_2(sim_runs, tmp_path, main, capsys):
+    # Schema violation.
+    tr = synthetic_trajectory(1.0, rate_hz=1000)
+    d = tr.data.rename(columns={"v_m_s": "v_cm_s"})
+    d.to_csv(tmp_path / "bad.csv", index=False)
+    (tmp_path / "bad.json").write_text(json.dumps(tr.meta))
+    line = _run_bad(main, capsys, ["compare", str(tmp_path / "bad.csv"), "--out",
+                                   str(tmp_path / "o")])
+    assert "bad.csv" in line and "v_cm_s" in line
+    # Mixed units: v0 in cm/s in the sidecar.
+    meta = {**tr.meta, "v0_m_s": 100.0}
+    write_trajectory(tmp_path / "cms.csv", tr.data, meta)
+    line = _run_bad(main, capsys, ["compare", str(tmp_path / "cms.csv"), "--out",
+                                   str(tmp_path / "o")])
+    assert "cms.csv" in line and "m/s" in line
+    # Force distributions asked of a run without snapshots.
+    nosnap = write_synthetic_run(tmp_path / "nosnap", 1.0, snapshot_times_s=(), contacts=False)
+    line = _run_bad(main, capsys, ["compare", str(nosnap), "--out", str(tmp_path / "o"),
+                                   "--force-times-s", "0.05", "--no-force-laws"])
+    assert "nosnap" in line and "snapshots" in line
+    # Empty selection.
+    (tmp_path / "empty").mkdir()
+    line = _run_bad(main, capsys, ["compare", str(tmp_path / "empty"), "--out",
+                                   str(tmp_path / "o")])
+    assert "empty selection" in line
+    line = _run_bad(main, capsys, ["report", str(tmp_path / "empty"), "--out",
+                                   str(tmp_path / "o")])
+    assert "empty selection" in line
+    # Missing file.
+    line = _run_bad(main, capsys, ["compare", str(tmp_path / "nope.csv"), "--out",
+                                   str(tmp_path / "o")])
+    assert "nope.csv" in line
+
+
+def test_handler_raises_input_error_directly(tmp_path):
+    args = _parser().parse_args(["compare", str(tmp_path / "missing.csv"), "--out",
+                                 str(tmp_path / "o")])
+    with pytest.raises(InputError, match="missing.csv"):
+        args.func(args)
+
+
+def test_time_option_parsing():
+    p = _parser()
+    args = p.parse_args(["compare", "x.csv", "--out", "o", "--impact-end-s", "data"])
+    assert args.impact_end_s is None and args.collapse_s == 0.15
+    with pytest.raises(SystemExit):
+        p.parse_args(["compare", "x.csv", "--out", "o", "--collapse-s", "soon"])
+
+
+@dataclass
+class _FakeResult:
+    path: Path
+    trajectory: Trajectory
+
+
+def test_report_simulate_runs_a_matching_simulation(exp_trajs, tmp_path, main, monkeypatch):
+    calls = []
+
+    def run_drop(*, v0_m_s, out, preset, duration_s, seed, snapshot_times_s):
+        calls.append({"v0_m_s": v0_m_s, "preset": preset, "duration_s": duration_s,
+                      "seed": seed, "snapshot_times_s": snapshot_times_s})
+        path = write_synthetic_run(out, v0_m_s, snapshot_times_s=snapshot_times_s, seed=seed,
+                                   n_in=300, t_end_s=duration_s)
+        return _FakeResult(path, read_trajectory(path))
+
+    monkeypatch.setitem(sys.modules, "simulate", types.SimpleNamespace(run_drop=run_drop))
+    out = tmp_path / "rep"
+    rc = main(["report", str(exp_trajs[0]), "--simulate", "--out", str(out), "--preset",
+               "small", "--seed", "3", "--duration-s", "0.22", "--no-force-laws",
+               "--no-progress"])
+    assert rc == 0
+    assert calls == [{"v0_m_s": pytest.approx(1.12), "preset": "small", "duration_s": 0.22,
+                      "seed": 3, "snapshot_times_s": (0.02, 0.05, 0.12, 0.2)}]
+    s = json.loads((out / "summary.json").read_text())
+    sources = sorted(r["source"] for r in s["runs"])
+    assert sources == ["simulation", "tracking"]
+    sim = next(r for r in s["runs"] if r["source"] == "simulation")
+    assert Path(sim["path"]).parent == out / "simulations"
+    html = (out / "index.html").read_text()
+    assert html.count("data:image/png;base64,") == 5
