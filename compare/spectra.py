@@ -131,8 +131,14 @@ def multitaper_psd(x, rate_hz: float, *, nw: float = DEFAULT_NW, n_tapers: int |
 
 
 def _band(spec: Spectrum, band_hz):
+    """The fit band and its mask; an empty default band gives an empty mask.
+
+    A band given by the user must be well formed (InputError otherwise); the
+    default band of a window too short for its rate is empty, and the fits
+    then report that instead of failing.
+    """
     lo, hi = spec.default_band() if band_hz is None else map(float, band_hz)
-    if not (0 < lo < hi):
+    if band_hz is not None and not (0 < lo < hi):
         raise InputError(f"`band_hz` must be (low, high) in Hz with 0 < low < high, got "
                          f"{band_hz!r}.")
     m = (spec.f_hz >= lo) & (spec.f_hz <= hi)

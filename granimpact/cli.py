@@ -21,6 +21,7 @@ _COMMAND_MODULES = (
     "simulate._cli",
     "tracking._cli",
     "compare._cli",
+    "granimpact._demo",
 )
 
 

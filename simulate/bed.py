@@ -15,6 +15,7 @@ import math
 import os
 import sys
 import time
+import warnings
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -25,10 +26,17 @@ from granimpact.errors import InputError
 from simulate.config import BedConfig, ContactModel, SettleConfig
 from simulate.simulation import Simulation
 
+class BedWarning(UserWarning):
+    """A prepared bed misses a target of its configuration."""
+
+
 #: Bumped whenever the preparation changes, so cached beds are not reused.
 PREPARATION_VERSION = 1
 
 _ARRAYS = ("x_m", "y_m", "r_m", "m_kg")
+
+#: Prepared beds shipped with the repository, used like cache entries.
+SHIPPED_BEDS = (Path(__file__).resolve().parent.parent / "sample_data" / "paper_bed.npz",)
 
 
 @dataclass(frozen=True, eq=False)
@@ -299,8 +307,9 @@ def prepare_bed(config: BedConfig | None = None, *, model: ContactModel | None =
     seed : int
         Seed of the placement.
     cache : bool
-        Reuse a bed prepared before with the same parameters and seed, and
-        store a new one.
+        Reuse a bed prepared before with the same parameters and seed (from
+        the cache, or the beds shipped in ``sample_data/``), and store a new
+        one.
     cache_path : path, optional
         Cache folder (default :func:`cache_dir`).
     progress : bool
@@ -310,34 +319,43 @@ def prepare_bed(config: BedConfig | None = None, *, model: ContactModel | None =
     -------
     Bed
 
-    Raises
-    ------
-    InputError
+    Warns
+    -----
+    BedWarning
         If the settled bed's bulk area fraction misses
-        ``config.target_area_fraction`` by more than ``config.tolerance``.
+        ``config.target_area_fraction`` by more than ``config.tolerance``
+        (``info["area_fraction_in_tolerance"]`` is then false).
     """
     config = config or BedConfig()
     model = model or ContactModel()
     settle_cfg = settle_cfg or SettleConfig()
     seed = int(seed)
     folder = Path(cache_path) if cache_path is not None else cache_dir()
-    path = folder / f"bed-{bed_key(config, model, settle_cfg, seed)}.npz"
-    if cache and path.exists():
-        try:
-            return Bed.load(path)
-        except InputError:
-            pass  # a damaged cache entry is prepared again
+    key = bed_key(config, model, settle_cfg, seed)
+    path = folder / f"bed-{key}.npz"
+    if cache:
+        for candidate in (path, *SHIPPED_BEDS):
+            if not candidate.exists():
+                continue
+            try:
+                bed = Bed.load(candidate)
+            except InputError:
+                continue  # a damaged cache entry is prepared again
+            if bed.info.get("key") == key:
+                return bed
     x, y, r, m = place_loose(config, seed=seed, gap=settle_cfg.lattice_gap)
     x, y, log = settle(x, y, r, m, config, model, settle_cfg, progress=progress)
-    info = {**measure(x, y, r, config), **log}
+    info = {"key": key, **measure(x, y, r, config), **log}
     bed = Bed(x_m=x, y_m=y, r_m=r, m_kg=m, config=config, model=model, seed=seed, info=info)
     phi = info["area_fraction"]
-    if not abs(phi - config.target_area_fraction) <= config.tolerance:
-        raise InputError(
-            f"the settled bed's bulk area fraction is {phi:.3f}, outside "
-            f"{config.target_area_fraction} +- {config.tolerance}; adjust "
-            "BedConfig.target_area_fraction or tolerance, or the settling."
-        )
+    info["area_fraction_in_tolerance"] = bool(
+        abs(phi - config.target_area_fraction) <= config.tolerance)
+    if not info["area_fraction_in_tolerance"]:
+        warnings.warn(
+            f"the settled bed's bulk area fraction is {phi:.3f}, outside the target "
+            f"{config.target_area_fraction} +- {config.tolerance} (the model's friction is "
+            "purely viscous, so a bed settled under gravity packs densely; see "
+            "docs/simulation.md)", BedWarning, stacklevel=2)
     if cache:
         bed.save(path)
     return bed

@@ -3,24 +3,21 @@
 from __future__ import annotations
 
 import time
-from pathlib import Path
 
 import numpy as np
 
 from granimpact.errors import InputError
 
+from simulate.bed import SHIPPED_BEDS
+
 #: The prepared paper bed shipped with the repository.
-SAMPLE_BED = Path(__file__).resolve().parent.parent / "sample_data" / "paper_bed.npz"
+SAMPLE_BED = SHIPPED_BEDS[0]
 
 
-def _bed_arrays(preset, grains):
-    from simulate.bed import Bed, prepare_bed
+def _bed_arrays(pre, grains):
+    from simulate.bed import prepare_bed
 
-    pre = preset
-    if pre.name == "paper" and SAMPLE_BED.exists():
-        bed = Bed.load(SAMPLE_BED)
-    else:
-        bed = prepare_bed(pre.bed, model=pre.model, settle_cfg=pre.settle)
+    bed = prepare_bed(pre.bed, model=pre.model, settle_cfg=pre.settle)
     x, y, r, m, width = bed.x_m, bed.y_m, bed.r_m, bed.m_kg, bed.config.width_m
     if grains is not None:
         if grains < 100:

@@ -219,12 +219,12 @@ def run_drop(v0_m_s: float, *, out=None, preset: str | Preset = "paper", duratio
         raise InputError(f"`preset` must be a preset name or simulate.Preset, got {preset!r}.")
     if damping is not None:
         pre = replace(pre, model=replace(pre.model, damping=damping))
+    m_min = min(pre.bed.m_small_kg if pre.bed.n_small else np.inf,
+                pre.bed.m_large_kg if pre.bed.n_large else np.inf)
+    check_dt(dt_s, pre.model, m_min)
     drop = DropConfig(v0_m_s=v0_m_s, duration_s=duration_s, dt_s=dt_s,
                       record_interval_s=record_interval_s, snapshot_times_s=snapshot_times_s,
                       contact_windows_s=contact_windows_s)
-    m_min = min(pre.bed.m_small_kg if pre.bed.n_small else np.inf,
-                pre.bed.m_large_kg if pre.bed.n_large else np.inf)
-    check_dt(drop.dt_s, pre.model, m_min)
     out = Path(out) if out is not None else None
     if out is not None and out.exists() and not out.is_dir():
         raise InputError(f"--out {out} is a file; give a folder for the run.")
