@@ -26,6 +26,7 @@ from granimpact.errors import InputError
 from simulate.config import BedConfig, ContactModel, SettleConfig
 from simulate.simulation import Simulation
 
+
 class BedWarning(UserWarning):
     """A prepared bed misses a target of its configuration."""
 

@@ -7,7 +7,6 @@ import time
 import numpy as np
 
 from granimpact.errors import InputError
-
 from simulate.bed import SHIPPED_BEDS
 
 #: The prepared paper bed shipped with the repository.

@@ -1,0 +1,65 @@
+"""Bed preparation: loose placement, settling to rest, area fraction, cache."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from simulate import Bed, BedConfig, Simulation, get_preset, prepare_bed
+from simulate.bed import measure, place_loose
+from simulate.bench import SAMPLE_BED
+
+
+def test_loose_placement_has_no_overlap():
+    cfg = get_preset("small").bed
+    x, y, r, m = place_loose(cfg, seed=3)
+    assert x.size == cfg.n_grains and np.sum(r > 0.3e-2) == cfg.n_large
+    from simulate._reference import neighbor_pairs
+
+    assert len(neighbor_pairs(x, y, r, 0.0)) == 0
+    assert np.all(x - r > 0) and np.all(x + r < cfg.width_m) and np.all(y - r > 0)
+
+
+def test_tiny_bed_settles_to_rest_and_is_cached(tmp_path):
+    pre = get_preset("tiny")
+    bed = prepare_bed(pre.bed, model=pre.model, settle_cfg=pre.settle, cache_path=tmp_path,
+                      progress=False)
+    info = bed.info
+    assert info["rms_speed_m_s"] < pre.settle.v_rest_m_s
+    assert abs(info["area_fraction"] - 0.81) <= 0.02
+    assert len(list(tmp_path.glob("bed-*.npz"))) == 1
+    again = prepare_bed(pre.bed, model=pre.model, settle_cfg=pre.settle, cache_path=tmp_path,
+                        progress=False)
+    assert np.array_equal(again.x_m, bed.x_m) and again.info == bed.info
+    other = prepare_bed(pre.bed, model=pre.model, settle_cfg=pre.settle, cache_path=tmp_path,
+                        seed=1, progress=False)
+    assert not np.array_equal(other.x_m, bed.x_m)
+    assert len(list(tmp_path.glob("bed-*.npz"))) == 2
+
+
+def test_shipped_paper_bed_is_at_rest_with_the_paper_area_fraction():
+    assert SAMPLE_BED.exists(), "sample_data/paper_bed.npz ships with the repository"
+    bed = Bed.load(SAMPLE_BED)
+    cfg = BedConfig()
+    assert bed.n == 15000 and bed.config == cfg
+    assert np.sum(bed.r_m > 0.3e-2) == 2400
+    again = measure(bed.x_m, bed.y_m, bed.r_m, cfg)  # recomputed, not read from the file
+    assert abs(again["area_fraction"] - 0.81) <= 0.02
+    assert again["surface_y_m"] == pytest.approx(bed.info["surface_y_m"])
+    # at rest: started from the stored positions with zero velocity, the bed stays put
+    sim = Simulation(bed.x_m, bed.y_m, bed.r_m, bed.m_kg, width_m=cfg.width_m, dt_s=5e-6)
+    sim.advance(400)  # 2 ms
+    rms = np.sqrt(np.mean(sim.vx**2 + sim.vy**2))
+    assert rms < get_preset("paper").settle.v_rest_m_s
+    assert np.max(np.hypot(sim.x - bed.x_m, sim.y - bed.y_m)) < 1e-4
+
+
+def test_bed_roundtrip_is_pickle_free(tmp_path):
+    pre = get_preset("tiny")
+    x, y, r, m = place_loose(pre.bed, seed=0)
+    bed = Bed(x_m=x, y_m=y, r_m=r, m_kg=m, config=pre.bed, info={"surface_y_m": 0.05})
+    path = bed.save(tmp_path / "b.npz")
+    with np.load(path, allow_pickle=False) as z:
+        assert set(z.files) == {"x_m", "y_m", "r_m", "m_kg", "meta"}
+    back = Bed.load(Path(path))
+    assert np.array_equal(back.y_m, y) and back.config == pre.bed
