@@ -4,20 +4,26 @@ Nothing here validates; :class:`simulate.Simulation` does, allocates, and
 dispatches. Each kernel has a plain-NumPy reference in
 :mod:`simulate._reference`, and the tests hold the two together.
 
-Bodies are numbered ``0 .. n_grains - 1`` for the grains and ``n_grains`` for
-the projectile when there is one (``ip >= 0``). Layout of the neighbour
-lists:
+Bodies are numbered ``0 .. n - 1`` for the grains and ``n`` for the
+projectile when there is one (``ip >= 0``).
 
-- grain-grain: ``nb[i, :nn[i]]`` lists every grain ``j != i`` within
-  ``r_i + r_j + skin`` of grain ``i`` (a full list: each pair appears twice,
-  so that every grain sums its own forces and threads never write to the
-  same element; results do not depend on the number of threads).
-- projectile: ``nbp[:nnp]`` lists the grains within ``R + r_j + 2 skin``.
-  Its forces are applied serially after the grain loop.
+Neighbour lists
+---------------
+- grain pairs: a half list in CSR form. The pairs of grain ``i`` (with
+  ``j > i`` and centre distance below ``r_i + r_j + skin``) are ``p`` in
+  ``pstart[i] .. pstart[i + 1] - 1``, the partner in ``pj[p]``. Each grain
+  also knows the pairs where it is the partner: ``mlist[mstart[j] ..
+  mstart[j + 1] - 1]``, in increasing ``p``.
+- projectile: ``qj[:nq]`` lists the grains within ``R + r_j + 2 skin``;
+  ``qidx[j]`` is grain ``j``'s place in it, or -1.
 
-``nn[i]`` (``nnp``) holds the true count even when it exceeds the capacity
-of ``nb`` (``nbp``): the caller sees the overflow, reallocates and rebuilds;
-nothing is silently truncated.
+Every pair force is computed once, into per-pair arrays, by a loop that
+threads share by grain; a second loop lets each grain sum its own pairs in a
+fixed order. No two threads write the same element and no sum depends on how
+the work was split: results are identical for any number of threads.
+
+A list that outgrows its array is reported (the true count is returned) and
+reallocated by the caller, never silently truncated.
 
 Note on numba's cache: a kernel's cache is keyed to this file. The contact
 law lives in :mod:`simulate.contact`; after editing it, clear the
@@ -87,66 +93,115 @@ def _cell_sort(x, y, n, cell):
 
 
 @njit(parallel=True, **JIT)
-def build_grain_list(x, y, r, n, skin, nb, nn):
-    """Fill the full grain-grain list ``nb``/``nn``; return the largest count.
+def _scan(x, y, r, n, skin, scratch, cnt):
+    """Per grain, the partners ``j > i`` within ``r_i + r_j + skin``.
 
-    A return value above ``nb.shape[1]`` means overflow: enlarge and rebuild.
+    Writes up to ``scratch.shape[1]`` of them into ``scratch[i]`` and the
+    true number into ``cnt[i]``; returns the largest count.
     """
-    if n == 0:
-        return 0
     rmax = 0.0
     for i in range(n):
         rmax = max(rmax, r[i])
     cell = 2.0 * rmax + skin
     x0, y0, ncx, ncy, start, order = _cell_sort(x, y, n, cell)
-    cap = nb.shape[1]
+    cap = scratch.shape[1]
     for i in prange(n):
         xi = x[i]
         yi = y[i]
         ri = r[i] + skin
         cx = min(int((xi - x0) / cell), ncx - 1)
         cy = min(int((yi - y0) / cell), ncy - 1)
-        cnt = 0
+        c_ = 0
         for gy in range(max(cy - 1, 0), min(cy + 2, ncy)):
             for gx in range(max(cx - 1, 0), min(cx + 2, ncx)):
                 c = gy * ncx + gx
                 for s in range(start[c], start[c + 1]):
                     j = order[s]
-                    if j == i:
+                    if j <= i:
                         continue
                     dx = x[j] - xi
                     dy = y[j] - yi
                     cut = ri + r[j]
                     if dx * dx + dy * dy < cut * cut:
-                        if cnt < cap:
-                            nb[i, cnt] = j
-                        cnt += 1
-        nn[i] = cnt
+                        if c_ < cap:
+                            scratch[i, c_] = j
+                        c_ += 1
+        cnt[i] = c_
     worst = 0
     for i in range(n):
-        worst = max(worst, nn[i])
+        worst = max(worst, cnt[i])
     return worst
 
 
 @njit(**JIT)
-def build_projectile_list(x, y, r, n, ip, skin, nbp):
-    """Fill ``nbp`` with the grains within ``R + r_j + skin`` of the projectile.
+def _compact(scratch, cnt, n, pstart, pj, mstart, mlist):
+    """Scratch rows to the CSR half list and its partner index; returns P.
 
-    Returns the true count (above ``nbp.size``: overflow). Brute force over
-    the grains: O(n), and called only when the projectile has moved.
+    Returns the number of pairs; above ``pj.size`` nothing is written (the
+    caller reallocates).
+    """
+    pstart[0] = 0
+    for i in range(n):
+        pstart[i + 1] = pstart[i] + cnt[i]
+    total = pstart[n]
+    if total > pj.shape[0]:
+        return total
+    for i in range(n):
+        base = pstart[i]
+        for a in range(cnt[i]):
+            pj[base + a] = scratch[i, a]
+    mcount = np.zeros(n + 1, np.int64)
+    for p in range(total):
+        mcount[pj[p] + 1] += 1
+    for j in range(n):
+        mstart[j + 1] = mstart[j] + mcount[j + 1]
+    mstart[0] = 0
+    fill = mstart[:-1].copy()
+    for p in range(total):
+        j = pj[p]
+        mlist[fill[j]] = p
+        fill[j] += 1
+    return total
+
+
+@njit(**JIT)
+def build_pairs(x, y, r, n, skin, scratch, cnt, pstart, pj, mstart, mlist):
+    """Build the grain half list; returns (pairs, widest row).
+
+    If the widest row exceeds ``scratch.shape[1]`` or the pairs exceed
+    ``pj.size``, the lists are incomplete: reallocate and call again.
+    """
+    if n == 0:
+        pstart[0] = 0
+        return 0, 0
+    worst = _scan(x, y, r, n, skin, scratch, cnt)
+    if worst > scratch.shape[1]:
+        return -1, worst
+    return _compact(scratch, cnt, n, pstart, pj, mstart, mlist), worst
+
+
+@njit(**JIT)
+def build_projectile_list(x, y, r, n, ip, skin, qj, qidx):
+    """Fill ``qj`` with the grains within ``R + r_j + skin`` of the projectile.
+
+    Sets ``qidx`` (place in ``qj`` or -1) and returns the true count (above
+    ``qj.size``: overflow, ``qidx`` incomplete). Brute force over the grains:
+    O(n), and called only when the projectile has moved.
     """
     xp = x[ip]
     yp = y[ip]
     rp = r[ip] + skin
     cnt = 0
-    cap = nbp.shape[0]
+    cap = qj.shape[0]
     for j in range(n):
+        qidx[j] = -1
         dx = x[j] - xp
         dy = y[j] - yp
         cut = rp + r[j]
         if dx * dx + dy * dy < cut * cut:
             if cnt < cap:
-                nbp[cnt] = j
+                qj[cnt] = j
+                qidx[j] = cnt
             cnt += 1
     return cnt
 
@@ -154,6 +209,38 @@ def build_projectile_list(x, y, r, n, ip, skin, nbp):
 # --------------------------------------------------------------------------
 # forces
 # --------------------------------------------------------------------------
+
+@njit(parallel=True, **JIT)
+def pair_forces(x, y, vx, vy, w, r, m, n, pstart, pj, k, gn, gs, mu, sym,
+                pfx, pfy, pta, ptb):
+    """The force of every grain pair, once: on ``i`` (``-`` on ``j``), torques."""
+    for i in prange(n):
+        xi = x[i]
+        yi = y[i]
+        vxi = vx[i]
+        vyi = vy[i]
+        wi = w[i]
+        ri = r[i]
+        mi = m[i]
+        for p in range(pstart[i], pstart[i + 1]):
+            j = pj[p]
+            dx = x[j] - xi
+            dy = y[j] - yi
+            rs = ri + r[j]
+            if dx * dx + dy * dy >= rs * rs:
+                pfx[p] = 0.0
+                pfy[p] = 0.0
+                pta[p] = 0.0
+                ptb[p] = 0.0
+                continue
+            mj = m[j]
+            f = pair_force(dx, dy, vxi - vx[j], vyi - vy[j], wi, ri, w[j], r[j],
+                           mi * mj / (mi + mj), k, gn, gs, mu, sym)
+            pfx[p] = f[0]
+            pfy[p] = f[1]
+            pta[p] = f[4] * f[3]
+            ptb[p] = f[5] * f[3]
+
 
 @njit(inline="always", **JIT)
 def _walls(xi, yi, vxi, vyi, wi, ri, mi, width, k, gn, gs, mu, sym):
@@ -179,60 +266,16 @@ def _walls(xi, yi, vxi, vyi, wi, ri, mi, width, k, gn, gs, mu, sym):
     return fx, fy, tq
 
 
-@njit(parallel=True, **JIT)
-def grain_forces(x, y, vx, vy, w, r, m, n, nb, nn, width, walls, g, drag,
-                 k, gn, gs, mu, sym, fx, fy, tq):
-    """Forces and torques on every grain from grains, walls and gravity.
-
-    ``drag`` (1/s) adds a background drag ``-m drag v`` (bed preparation
-    only: the air of a fluidized bed; 0 in a run).
-
-    Writes ``fx[:n]``, ``fy[:n]``, ``tq[:n]`` (the projectile's share is
-    added afterwards by :func:`projectile_forces`).
-    """
-    for i in prange(n):
-        xi = x[i]
-        yi = y[i]
-        vxi = vx[i]
-        vyi = vy[i]
-        ri = r[i]
-        mi = m[i]
-        wi = w[i]
-        fxi = -mi * drag * vxi
-        fyi = -mi * (g + drag * vyi)
-        tqi = 0.0
-        for a in range(nn[i]):
-            j = nb[i, a]
-            dx = x[j] - xi
-            dy = y[j] - yi
-            rs = ri + r[j]
-            if dx * dx + dy * dy >= rs * rs:
-                continue
-            mj = m[j]
-            f = pair_force(dx, dy, vxi - vx[j], vyi - vy[j], wi, ri, w[j], r[j],
-                           mi * mj / (mi + mj), k, gn, gs, mu, sym)
-            fxi += f[0]
-            fyi += f[1]
-            tqi += f[4] * f[3]
-        if walls:
-            f = _walls(xi, yi, vxi, vyi, wi, ri, mi, width, k, gn, gs, mu, sym)
-            fxi += f[0]
-            fyi += f[1]
-            tqi += f[2]
-        fx[i] = fxi
-        fy[i] = fyi
-        tq[i] = tqi
-
-
 @njit(**JIT)
-def projectile_forces(x, y, vx, vy, w, r, m, ip, nbp, nnp, width, walls, g,
-                      k, gn, gs, mu, sym, fx, fy, tq, pc, pc_row):
-    """Forces between the projectile ``ip`` and its grains; walls; gravity.
+def projectile_forces(x, y, vx, vy, w, r, m, ip, qj, nq, width, walls, g,
+                      k, gn, gs, mu, sym, fx, fy, tq, qfx, qfy, qtb, pc, pc_row):
+    """Forces between the projectile and its grains; walls; gravity.
 
-    Writes the projectile's force and adds the reaction to each grain.
-    When ``pc_row >= 0``, every contact is stored in ``pc[pc_row, a]`` as
+    Writes the projectile's force and torque, and the reaction on each of
+    its grains into ``qfx``, ``qfy``, ``qtb`` (summed later by the grain).
+    When ``pc_row >= 0``, every contact is stored in ``pc[pc_row, c]`` as
     (grain, fx, fy, fn, ft, cx, cy) of the force of the grain on the
-    projectile; returns (number of contacts, grains' fx on it, fy on it).
+    projectile. Returns (number of contacts, grains' fx on it, fy on it).
     """
     xp = x[ip]
     yp = y[ip]
@@ -245,12 +288,15 @@ def projectile_forces(x, y, vx, vy, w, r, m, ip, nbp, nnp, width, walls, g,
     fyg = 0.0
     tqp = 0.0
     nc = 0
-    for a in range(nnp):
-        j = nbp[a]
+    for a in range(nq):
+        j = qj[a]
         dx = x[j] - xp
         dy = y[j] - yp
         rs = rp + r[j]
         if dx * dx + dy * dy >= rs * rs:
+            qfx[a] = 0.0
+            qfy[a] = 0.0
+            qtb[a] = 0.0
             continue
         mj = m[j]
         f = pair_force(dx, dy, vxp - vx[j], vyp - vy[j], wp, rp, w[j], r[j],
@@ -258,9 +304,9 @@ def projectile_forces(x, y, vx, vy, w, r, m, ip, nbp, nnp, width, walls, g,
         fxg += f[0]
         fyg += f[1]
         tqp += f[4] * f[3]
-        fx[j] -= f[0]
-        fy[j] -= f[1]
-        tq[j] += f[5] * f[3]
+        qfx[a] = -f[0]
+        qfy[a] = -f[1]
+        qtb[a] = f[5] * f[3]
         if pc_row >= 0 and nc < pc.shape[1]:
             s = f[4] / np.sqrt(dx * dx + dy * dy)
             pc[pc_row, nc, 0] = j
@@ -284,13 +330,78 @@ def projectile_forces(x, y, vx, vy, w, r, m, ip, nbp, nnp, width, walls, g,
     return nc, fxg, fyg
 
 
+@njit(parallel=True, **JIT)
+def sum_kick_drift(x, y, vx, vy, w, r, m, inv_m, inv_i, n, pstart, mstart, mlist,
+                   pfx, pfy, pta, ptb, qidx, qfx, qfy, qtb, has_q, width, walls, g, drag,
+                   k, gn, gs, mu, sym, fx, fy, tq, h, dt, xref, yref, lim2):
+    """Each grain sums its forces, then ``v += h f/m`` and, if ``dt > 0``,
+    ``x += dt v``. Returns how many grains are now more than ``sqrt(lim2)``
+    from where the list was built.
+
+    Summation order per grain (fixed): its own pairs, the pairs where it is
+    the partner, the projectile, the walls, gravity and drag. ``drag``
+    (1/s) is a background drag ``-m drag v`` (bed preparation only).
+    """
+    over = 0
+    for i in prange(n):
+        xi = x[i]
+        yi = y[i]
+        vxi = vx[i]
+        vyi = vy[i]
+        wi = w[i]
+        mi = m[i]
+        fxi = 0.0
+        fyi = 0.0
+        tqi = 0.0
+        for p in range(pstart[i], pstart[i + 1]):
+            fxi += pfx[p]
+            fyi += pfy[p]
+            tqi += pta[p]
+        for s in range(mstart[i], mstart[i + 1]):
+            p = mlist[s]
+            fxi -= pfx[p]
+            fyi -= pfy[p]
+            tqi += ptb[p]
+        if has_q:
+            a = qidx[i]
+            if a >= 0:
+                fxi += qfx[a]
+                fyi += qfy[a]
+                tqi += qtb[a]
+        if walls:
+            f = _walls(xi, yi, vxi, vyi, wi, r[i], mi, width, k, gn, gs, mu, sym)
+            fxi += f[0]
+            fyi += f[1]
+            tqi += f[2]
+        fxi -= mi * drag * vxi
+        fyi -= mi * (g + drag * vyi)
+        fx[i] = fxi
+        fy[i] = fyi
+        tq[i] = tqi
+        vxi += h * fxi * inv_m[i]
+        vyi += h * fyi * inv_m[i]
+        vx[i] = vxi
+        vy[i] = vyi
+        w[i] = wi + h * tqi * inv_i[i]
+        if dt > 0.0:
+            xi += dt * vxi
+            yi += dt * vyi
+            x[i] = xi
+            y[i] = yi
+            ddx = xi - xref[i]
+            ddy = yi - yref[i]
+            if ddx * ddx + ddy * ddy > lim2:
+                over += 1
+    return over
+
+
 # --------------------------------------------------------------------------
 # integration (velocity Verlet; forces see the half-step velocity, as LAMMPS)
 # --------------------------------------------------------------------------
 
 @njit(parallel=True, **JIT)
 def kick_drift(x, y, vx, vy, w, fx, fy, tq, inv_m, inv_i, nbody, h, dt, xref, yref, n, lim2):
-    """``v += h f/m`` (spin likewise), then ``x += dt v``.
+    """``v += h f/m`` (spin likewise), then ``x += dt v``, for every body.
 
     Returns how many grains (``i < n``) moved more than ``sqrt(lim2)`` since
     the list was built (``xref``, ``yref``).
@@ -314,106 +425,140 @@ def kick_drift(x, y, vx, vy, w, fx, fy, tq, inv_m, inv_i, nbody, h, dt, xref, yr
     return over
 
 
-@njit(parallel=True, **JIT)
-def kick(vx, vy, w, fx, fy, tq, inv_m, inv_i, nbody, h):
-    """``v += h f/m`` and ``omega += h torque/I`` for every body."""
-    for i in prange(nbody):
-        vx[i] += h * fx[i] * inv_m[i]
-        vy[i] += h * fy[i] * inv_m[i]
-        w[i] += h * tq[i] * inv_i[i]
-
-
 @njit(**JIT)
-def compute_forces(x, y, vx, vy, w, r, m, n, ip, nb, nn, nbp, nnp, width, walls, g, drag,
-                   k, gn, gs, mu, sym, fx, fy, tq, pc, pc_row):
-    """All forces of the system; see :func:`grain_forces`, :func:`projectile_forces`."""
-    grain_forces(x, y, vx, vy, w, r, m, n, nb, nn, width, walls, g, drag, k, gn, gs, mu, sym,
-                 fx, fy, tq)
-    if ip >= 0:
-        return projectile_forces(x, y, vx, vy, w, r, m, ip, nbp, nnp, width, walls, g,
-                                 k, gn, gs, mu, sym, fx, fy, tq, pc, pc_row)
-    return 0, 0.0, 0.0
-
-
-@njit(**JIT)
-def advance(x, y, vx, vy, w, fx, fy, tq, r, m, inv_m, inv_i, n, ip,
-            nb, nn, nbp, nnp0, xref, yref, pref, width, walls, g, drag, k, gn, gs, mu, sym,
-            dt, skin, n_steps, step0, rec_every, rec, pc_on, pc, pc_n, stats):
-    """Advance ``n_steps`` steps of velocity Verlet from a synchronised state.
-
-    On entry and exit, positions, velocities and forces belong to the same
-    time. Every ``rec_every`` global steps (``step0`` is the global index of
-    the first) the projectile is recorded into ``rec[row]`` as (x, y, vx,
-    vy, grains' fx on it, grains' fy on it, number of contacts), and, when
-    ``pc_on``, its contacts into ``pc[row]`` (count in ``pc_n[row]``).
-
-    Neighbour lists are rebuilt when a grain has moved more than skin/2, the
-    projectile's when it has moved more than skin/2; an overflow
-    reallocates the list (``stats``: [grain rebuilds, projectile rebuilds,
-    reallocations]). Returns the (possibly new) ``nb`` and ``nbp``, and the
-    projectile's neighbour count.
-    """
-    nbody = n + (1 if ip >= 0 else 0)
-    lim2 = (0.5 * skin) ** 2
-    row = 0
-    nnp = nnp0
-    for s in range(n_steps):
-        over = kick_drift(x, y, vx, vy, w, fx, fy, tq, inv_m, inv_i, nbody, 0.5 * dt, dt,
-                          xref, yref, n, lim2)
-        if over > 0:
-            nb = _rebuild_grains(x, y, r, n, skin, nb, nn, xref, yref, stats)
-        if ip >= 0:
-            ddx = x[ip] - pref[0]
-            ddy = y[ip] - pref[1]
-            if ddx * ddx + ddy * ddy > lim2:
-                nnp = _rebuild_projectile(x, y, r, n, ip, skin, nbp, pref, stats)
-                if nnp > nbp.shape[0]:
-                    nbp = np.empty(nnp + nnp // 2 + 8, np.int64)
-                    stats[2] += 1
-                    nnp = _rebuild_projectile(x, y, r, n, ip, skin, nbp, pref, stats)
-        record = rec_every > 0 and (step0 + s + 1) % rec_every == 0
-        pc_row = row if (record and pc_on) else -1
-        res = compute_forces(x, y, vx, vy, w, r, m, n, ip, nb, nn, nbp, nnp, width, walls, g,
-                             drag, k, gn, gs, mu, sym, fx, fy, tq, pc, pc_row)
-        kick(vx, vy, w, fx, fy, tq, inv_m, inv_i, nbody, 0.5 * dt)
-        if record:
-            if ip >= 0:
-                rec[row, 0] = x[ip]
-                rec[row, 1] = y[ip]
-                rec[row, 2] = vx[ip]
-                rec[row, 3] = vy[ip]
-                rec[row, 4] = res[1]
-                rec[row, 5] = res[2]
-                rec[row, 6] = res[0]
-                if pc_on:
-                    pc_n[row] = res[0]
-            row += 1
-    return nb, nbp, nnp
-
-
-@njit(**JIT)
-def _rebuild_grains(x, y, r, n, skin, nb, nn, xref, yref, stats):
-    worst = build_grain_list(x, y, r, n, skin, nb, nn)
-    if worst > nb.shape[1]:
-        nb = np.empty((n, worst + worst // 2 + 2), np.int64)
-        stats[2] += 1
-        build_grain_list(x, y, r, n, skin, nb, nn)
+def _rebuild(x, y, r, n, skin, L, xref, yref, stats):
+    """Rebuild the grain list in the arrays of ``L``, growing them as needed."""
+    scratch, cnt, pstart, pj, mstart, mlist, pfx, pfy, pta, ptb = L
+    while True:
+        total, worst = build_pairs(x, y, r, n, skin, scratch, cnt, pstart, pj, mstart, mlist)
+        if total < 0:
+            scratch = np.empty((n, worst + worst // 2 + 2), np.int64)
+            stats[2] += 1
+            continue
+        if total > pj.shape[0]:
+            size = total + total // 4 + 16
+            pj = np.empty(size, np.int64)
+            mlist = np.empty(size, np.int64)
+            pfx = np.empty(size)
+            pfy = np.empty(size)
+            pta = np.empty(size)
+            ptb = np.empty(size)
+            stats[2] += 1
+            continue
+        break
     for i in range(n):
         xref[i] = x[i]
         yref[i] = y[i]
     stats[0] += 1
-    return nb
+    return scratch, cnt, pstart, pj, mstart, mlist, pfx, pfy, pta, ptb
 
 
 @njit(**JIT)
-def _rebuild_projectile(x, y, r, n, ip, skin, nbp, pref, stats):
+def _rebuild_projectile(x, y, r, n, ip, skin, Q, pref, stats):
     # twice the skin: the grains may each have moved up to skin/2 since their
     # own list was built, the projectile skin/2 since this one was
-    nnp = build_projectile_list(x, y, r, n, ip, 2.0 * skin, nbp)
+    qj, qidx, qfx, qfy, qtb = Q
+    nq = build_projectile_list(x, y, r, n, ip, 2.0 * skin, qj, qidx)
+    if nq > qj.shape[0]:
+        size = nq + nq // 2 + 8
+        qj = np.empty(size, np.int64)
+        qfx = np.empty(size)
+        qfy = np.empty(size)
+        qtb = np.empty(size)
+        stats[2] += 1
+        nq = build_projectile_list(x, y, r, n, ip, 2.0 * skin, qj, qidx)
     pref[0] = x[ip]
     pref[1] = y[ip]
     stats[1] += 1
-    return nnp
+    return nq, (qj, qidx, qfx, qfy, qtb)
+
+
+@njit(**JIT)
+def step_forces(x, y, vx, vy, w, r, m, inv_m, inv_i, n, ip, L, Q, nq, width, walls, g, drag,
+                k, gn, gs, mu, sym, fx, fy, tq, h, dt, xref, yref, lim2, pc, pc_row):
+    """Forces at the current state, then the grains' kick (and drift).
+
+    The projectile is not moved here. Returns (grains over the skin,
+    projectile contacts, grains' fx on the projectile, fy on it).
+    """
+    scratch, cnt, pstart, pj, mstart, mlist, pfx, pfy, pta, ptb = L
+    qj, qidx, qfx, qfy, qtb = Q
+    pair_forces(x, y, vx, vy, w, r, m, n, pstart, pj, k, gn, gs, mu, sym, pfx, pfy, pta, ptb)
+    nc = 0
+    fxg = 0.0
+    fyg = 0.0
+    if ip >= 0:
+        nc, fxg, fyg = projectile_forces(x, y, vx, vy, w, r, m, ip, qj, nq, width, walls, g,
+                                         k, gn, gs, mu, sym, fx, fy, tq, qfx, qfy, qtb, pc,
+                                         pc_row)
+    over = sum_kick_drift(x, y, vx, vy, w, r, m, inv_m, inv_i, n, pstart, mstart, mlist,
+                          pfx, pfy, pta, ptb, qidx, qfx, qfy, qtb, ip >= 0, width, walls, g,
+                          drag, k, gn, gs, mu, sym, fx, fy, tq, h, dt, xref, yref, lim2)
+    return over, nc, fxg, fyg
+
+
+@njit(**JIT)
+def advance(x, y, vx, vy, w, fx, fy, tq, r, m, inv_m, inv_i, n, ip, L, Q, nq,
+            xref, yref, pref, width, walls, g, drag, k, gn, gs, mu, sym,
+            dt, skin, n_steps, step0, rec_every, rec, pc_on, pc, pc_n, stats):
+    """Advance ``n_steps`` steps of velocity Verlet from a synchronised state.
+
+    On entry and exit, positions, velocities and forces belong to the same
+    time. The end-of-step half kick and the next step's half kick are one
+    kick of ``dt``. Every ``rec_every`` global steps (``step0`` is the
+    global index of the first) the projectile is recorded into ``rec[row]``
+    as (x, y, vx, vy, grains' fx on it, grains' fy on it, number of
+    contacts), and, when ``pc_on``, its contacts into ``pc[row]`` (count in
+    ``pc_n[row]``).
+
+    Lists are rebuilt when a grain has moved more than skin/2, the
+    projectile's when it has moved more than skin/2; an overflow
+    reallocates (``stats``: [grain rebuilds, projectile rebuilds,
+    reallocations]). Returns the (possibly new) list arrays ``L``, ``Q``
+    and the projectile's neighbour count.
+    """
+    nbody = n + (1 if ip >= 0 else 0)
+    lim2 = (0.5 * skin) ** 2
+    h = 0.5 * dt
+    row = 0
+    over = kick_drift(x, y, vx, vy, w, fx, fy, tq, inv_m, inv_i, nbody, h, dt, xref, yref,
+                      n, lim2)
+    for s in range(n_steps):
+        if over > 0:
+            L = _rebuild(x, y, r, n, skin, L, xref, yref, stats)
+        if ip >= 0:
+            ddx = x[ip] - pref[0]
+            ddy = y[ip] - pref[1]
+            if ddx * ddx + ddy * ddy > lim2:
+                nq, Q = _rebuild_projectile(x, y, r, n, ip, skin, Q, pref, stats)
+        last = s == n_steps - 1
+        record = rec_every > 0 and (step0 + s + 1) % rec_every == 0
+        pc_row = row if (record and pc_on) else -1
+        kick_h = h if last else dt
+        drift = 0.0 if last else dt
+        over, nc, fxg, fyg = step_forces(
+            x, y, vx, vy, w, r, m, inv_m, inv_i, n, ip, L, Q, nq, width, walls, g, drag,
+            k, gn, gs, mu, sym, fx, fy, tq, kick_h, drift, xref, yref, lim2, pc, pc_row)
+        if ip >= 0:
+            if record:
+                rec[row, 0] = x[ip]
+                rec[row, 1] = y[ip]
+                rec[row, 2] = vx[ip] + h * fx[ip] * inv_m[ip]
+                rec[row, 3] = vy[ip] + h * fy[ip] * inv_m[ip]
+                rec[row, 4] = fxg
+                rec[row, 5] = fyg
+                rec[row, 6] = nc
+                if pc_on:
+                    pc_n[row] = nc
+            vx[ip] += kick_h * fx[ip] * inv_m[ip]
+            vy[ip] += kick_h * fy[ip] * inv_m[ip]
+            w[ip] += kick_h * tq[ip] * inv_i[ip]
+            if not last:
+                x[ip] += dt * vx[ip]
+                y[ip] += dt * vy[ip]
+        if record:
+            row += 1
+    return L, Q, nq
 
 
 # --------------------------------------------------------------------------
@@ -421,7 +566,7 @@ def _rebuild_projectile(x, y, r, n, ip, skin, nbp, pref, stats):
 # --------------------------------------------------------------------------
 
 @njit(**JIT)
-def contact_list(x, y, vx, vy, w, r, m, n, ip, nb, nn, nbp, nnp, width, walls,
+def contact_list(x, y, vx, vy, w, r, m, n, ip, pstart, pj, qj, nq, width, walls,
                  k, gn, gs, mu, sym, out, fsum):
     """Every contact once: rows (i, j, fn, ft, cx, cy, overlap) into ``out``.
 
@@ -437,10 +582,8 @@ def contact_list(x, y, vx, vy, w, r, m, n, ip, nb, nn, nbp, nnp, width, walls,
         ri = r[i]
         mi = m[i]
         wi = w[i]
-        for a in range(nn[i]):
-            j = nb[i, a]
-            if j <= i:
-                continue
+        for p in range(pstart[i], pstart[i + 1]):
+            j = pj[p]
             dx = x[j] - xi
             dy = y[j] - yi
             rs = ri + r[j]
@@ -490,8 +633,8 @@ def contact_list(x, y, vx, vy, w, r, m, n, ip, nb, nn, nbp, nnp, width, walls,
         yp = y[ip]
         rp = r[ip]
         mp = m[ip]
-        for a in range(nnp):
-            j = nbp[a]
+        for a in range(nq):
+            j = qj[a]
             dx = x[j] - xp
             dy = y[j] - yp
             rs = rp + r[j]

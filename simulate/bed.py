@@ -32,7 +32,7 @@ class BedWarning(UserWarning):
 
 
 #: Bumped whenever the preparation changes, so cached beds are not reused.
-PREPARATION_VERSION = 1
+PREPARATION_VERSION = 2
 
 _ARRAYS = ("x_m", "y_m", "r_m", "m_kg")
 
@@ -158,7 +158,8 @@ def place_loose(config: BedConfig, *, seed: int = 0, gap: float = 0.05):
     n = config.n_grains
     dl = config.d_large_m if config.n_large else config.d_small_m
     pitch = (1.0 + gap) * dl
-    per_row = int((config.width_m - pitch / 2 - dl) // pitch) + 1
+    margin = 0.45 * (pitch - 2 * min(config.d_small_m, dl) / 2) / 2  # the largest jitter
+    per_row = int((config.width_m - pitch / 2 - dl - 2 * margin) // pitch) + 1
     if per_row < 2:
         raise InputError(f"`width_m` = {config.width_m:g} m is too narrow for the grains.")
     rows = -(-n // per_row)
@@ -166,7 +167,7 @@ def place_loose(config: BedConfig, *, seed: int = 0, gap: float = 0.05):
     row, col = k // per_row, k % per_row
     x = dl / 2 + col * pitch + (row % 2) * pitch / 2
     x += (config.width_m - (x.max() + dl / 2)) / 2  # centre the lattice
-    y = dl / 2 + row * pitch * math.sqrt(3) / 2
+    y = dl / 2 + margin + row * pitch * math.sqrt(3) / 2
     large = np.zeros(n, bool)
     large[rng.permutation(n)[: config.n_large]] = True
     r = np.where(large, config.d_large_m, config.d_small_m) / 2

@@ -52,9 +52,9 @@ def normal_force(delta, vn, m_r, k, gamma_n, symmetric):
         may be negative (attractive) late in a fast separation, as in codes
         without the Heaviside factor.
     """
-    if vn > 0.0 or symmetric:
-        return k * delta + m_r * gamma_n * vn
-    return k * delta
+    # branch-free where it matters: the sign of vn is unpredictable in a bed
+    v = vn if symmetric else max(vn, 0.0)
+    return k * delta + m_r * gamma_n * v
 
 
 @register_jitable
@@ -76,14 +76,8 @@ def tangential_force(vt, fn, m_r, gamma_s, mu):
         ``-sign(vt) min(m_r gamma_s |vt|, mu |fn|)``: the force on A opposes
         its slip, and is capped by Coulomb's ``mu |F_n|``.
     """
-    visc = m_r * gamma_s * abs(vt)
-    cap = mu * abs(fn)
-    f = visc if visc < cap else cap
-    if vt > 0.0:
-        return -f
-    if vt < 0.0:
-        return f
-    return 0.0
+    f = min(m_r * gamma_s * abs(vt), mu * abs(fn))
+    return -math.copysign(f, vt)  # branch-free; f = 0 when vt = 0
 
 
 @register_jitable
@@ -131,8 +125,9 @@ def pair_force(dx, dy, dvx, dvy, wa, ra, wb, rb, m_r, k, gamma_n, gamma_s, mu, s
     if d2 >= rs * rs or d2 == 0.0:
         return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     d = math.sqrt(d2)
-    nx = dx / d
-    ny = dy / d
+    inv_d = 1.0 / d
+    nx = dx * inv_d
+    ny = dy * inv_d
     delta = rs - d
     la = ra - 0.5 * delta
     lb = rb - 0.5 * delta

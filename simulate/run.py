@@ -53,7 +53,10 @@ class DropConfig:
     skin_m : float
         Neighbour-list skin, m.
     lead_time_s : float
-        Free fall from release to first contact, s.
+        Free fall from release to first contact, s. Short, because the bed
+        at rest still creeps at millimetres per second (see
+        :class:`SettleConfig`): over 20 us a grain moves a few hundredths of
+        a micrometre, so the first contact happens within one step of t = 0.
     """
 
     v0_m_s: float
@@ -63,7 +66,7 @@ class DropConfig:
     snapshot_times_s: tuple = ()
     contact_windows_s: tuple = ((0.100, 0.108),)
     skin_m: float = 5e-4
-    lead_time_s: float = 1e-4
+    lead_time_s: float = 2e-5
 
     def __post_init__(self):
         try:
@@ -79,7 +82,7 @@ class DropConfig:
         _positive("dt", self.dt_s, "The paper uses 1e-6 s.")
         _positive("record_interval_s", self.record_interval_s, "The default is 1e-5 s.")
         _positive("skin_m", self.skin_m, "The default is 5e-4 m.")
-        _positive("lead_time_s", self.lead_time_s, "The default is 1e-4 s.", allow_zero=True)
+        _positive("lead_time_s", self.lead_time_s, "The default is 2e-5 s.", allow_zero=True)
         ratio = self.record_interval_s / self.dt_s
         if abs(ratio - round(ratio)) > 1e-6 or round(ratio) < 1:
             raise InputError(

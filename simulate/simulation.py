@@ -138,10 +138,17 @@ class Simulation:
         self._xref = np.empty(self.n_grains)
         self._yref = np.empty(self.n_grains)
         self._pref = np.empty(2)
-        self._nb = np.empty((self.n_grains, 8), np.int64)
-        self._nn = np.zeros(self.n_grains, np.int64)
-        self._nbp = np.empty(64, np.int64)
-        self._nnp = 0
+        ng = self.n_grains
+        cap = 3 * ng + 8
+        # grain lists: scratch, cnt, pstart, pj, mstart, mlist, pfx, pfy, pta, ptb
+        self._L = (np.empty((ng, 8), np.int64), np.zeros(ng, np.int64),
+                   np.zeros(ng + 1, np.int64), np.empty(cap, np.int64),
+                   np.zeros(ng + 1, np.int64), np.empty(cap, np.int64),
+                   np.empty(cap), np.empty(cap), np.empty(cap), np.empty(cap))
+        # projectile list: qj, qidx, qfx, qfy, qtb
+        self._Q = (np.empty(64, np.int64), np.full(max(ng, 1), -1, np.int64),
+                   np.empty(64), np.empty(64), np.empty(64))
+        self._nq = 0
         self._rebuild()
         self._forces()
 
@@ -163,26 +170,21 @@ class Simulation:
 
     def _rebuild(self):
         n = self.n_grains
-        if n:
-            self._nb = K._rebuild_grains(self.x, self.y, self.r, n, self.skin_m, self._nb,
-                                         self._nn, self._xref, self._yref, self.stats)
+        self._L = K._rebuild(self.x, self.y, self.r, n, self.skin_m, self._L, self._xref,
+                             self._yref, self.stats)
         if self.ip >= 0:
-            nnp = K._rebuild_projectile(self.x, self.y, self.r, n, self.ip, self.skin_m,
-                                        self._nbp, self._pref, self.stats)
-            if nnp > self._nbp.size:
-                self._nbp = np.empty(nnp + nnp // 2 + 8, np.int64)
-                self.stats[2] += 1
-                nnp = K._rebuild_projectile(self.x, self.y, self.r, n, self.ip, self.skin_m,
-                                            self._nbp, self._pref, self.stats)
-            self._nnp = nnp
+            self._nq, self._Q = K._rebuild_projectile(self.x, self.y, self.r, n, self.ip,
+                                                      self.skin_m, self._Q, self._pref,
+                                                      self.stats)
 
     def _forces(self):
+        """Forces of the current state into fx, fy, tq (no motion)."""
         width, walls, g, drag, k, gn, gs, mu, sym = self._params()
         pc = np.empty((1, 1, 7))
-        return K.compute_forces(self.x, self.y, self.vx, self.vy, self.omega, self.r, self.m,
-                                self.n_grains, self.ip, self._nb, self._nn, self._nbp, self._nnp,
-                                width, walls, g, drag, k, gn, gs, mu, sym, self.fx, self.fy,
-                                self.tq, pc, -1)
+        return K.step_forces(self.x, self.y, self.vx, self.vy, self.omega, self.r, self.m,
+                             self.inv_m, self.inv_i, self.n_grains, self.ip, self._L, self._Q,
+                             self._nq, width, walls, g, drag, k, gn, gs, mu, sym, self.fx,
+                             self.fy, self.tq, 0.0, 0.0, self._xref, self._yref, 1.0, pc, -1)
 
     # -------------------------------------------------------------- advancing
     def advance(self, n_steps: int, *, record_every: int = 0, record_contacts: bool = False,
@@ -228,10 +230,10 @@ class Simulation:
         width, walls, g, drag, k, gn, gs, mu, sym = self._params()
         if n_steps:
             with _threads_for(self.n):
-                self._nb, self._nbp, self._nnp = K.advance(
+                self._L, self._Q, self._nq = K.advance(
                     self.x, self.y, self.vx, self.vy, self.omega, self.fx, self.fy, self.tq,
                     self.r, self.m, self.inv_m, self.inv_i, self.n_grains, self.ip,
-                    self._nb, self._nn, self._nbp, self._nnp, self._xref, self._yref,
+                    self._L, self._Q, self._nq, self._xref, self._yref,
                     self._pref, width, walls, g, drag, k, gn, gs, mu, sym, self.dt_s,
                     self.skin_m, n_steps, s0 + offset, record_every, rec, pc_on, pc, pc_n,
                     self.stats)
@@ -269,8 +271,8 @@ class Simulation:
             out = np.empty((cap, 7))
             fsum = np.zeros(self.n_grains)
             c = K.contact_list(self.x, self.y, self.vx, self.vy, self.omega, self.r, self.m,
-                               self.n_grains, self.ip, self._nb, self._nn, self._nbp, self._nnp,
-                               width, walls, k, gn, gs, mu, sym, out, fsum)
+                               self.n_grains, self.ip, self._L[2], self._L[3], self._Q[0],
+                               self._nq, width, walls, k, gn, gs, mu, sym, out, fsum)
             if c <= cap:
                 return out[:c], fsum
             cap = c
@@ -291,9 +293,10 @@ class Simulation:
 
     def neighbor_list(self):
         """The grain-grain list as sorted pairs (i < j), shape (p, 2), for checks."""
-        pairs = [(i, int(j)) for i in range(self.n_grains)
-                 for j in self._nb[i, : self._nn[i]] if i < j]
-        return np.array(sorted(pairs), dtype=np.int64).reshape(-1, 2)
+        pstart, pj = self._L[2], self._L[3]
+        i = np.repeat(np.arange(self.n_grains), np.diff(pstart))
+        pairs = np.column_stack([i, pj[: pstart[-1]]]).astype(np.int64)
+        return pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
 
 
 @contextlib.contextmanager

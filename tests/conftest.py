@@ -1,8 +1,16 @@
-"""Shared fixtures: every test runs with a private bed cache."""
+"""Shared fixtures: the whole session uses a private, empty bed cache."""
+
+import os
 
 import pytest
 
 
-@pytest.fixture(autouse=True)
-def _private_cache(tmp_path_factory, monkeypatch):
-    monkeypatch.setenv("GRANIMPACT_CACHE", str(tmp_path_factory.getbasetemp() / "cache"))
+@pytest.fixture(scope="session", autouse=True)
+def _private_cache(tmp_path_factory):
+    old = os.environ.get("GRANIMPACT_CACHE")
+    os.environ["GRANIMPACT_CACHE"] = str(tmp_path_factory.mktemp("cache"))
+    yield
+    if old is None:
+        os.environ.pop("GRANIMPACT_CACHE", None)
+    else:
+        os.environ["GRANIMPACT_CACHE"] = old

@@ -18,29 +18,39 @@ def _cloud(n, seed, spread):
 
 @pytest.mark.parametrize("seed", range(4))
 @pytest.mark.parametrize("n", [2, 37, 400])
-def test_grain_list_equals_brute_force(n, seed):
+def test_pair_list_equals_brute_force(n, seed):
     x, y, r = _cloud(n, seed, spread=0.05 + 0.0002 * n)
     skin = 5e-4
-    nb = np.empty((n, 1), np.int64)  # capacity 1: overflows at once for dense clouds
-    nn = np.zeros(n, np.int64)
-    worst = K.build_grain_list(x, y, r, n, skin, nb, nn)
-    if worst > nb.shape[1]:
-        nb = np.empty((n, worst), np.int64)  # reallocate to the reported need, rebuild
-        worst2 = K.build_grain_list(x, y, r, n, skin, nb, nn)
-        assert worst2 == worst
-    got = sorted((i, int(j)) for i in range(n) for j in nb[i, : nn[i]] if i < j)
-    want = [tuple(p) for p in ref.neighbor_pairs(x, y, r, skin)]
-    assert got == want
-    # the full list is symmetric
-    full = {(i, int(j)) for i in range(n) for j in nb[i, : nn[i]]}
-    assert all((j, i) in full for i, j in full)
+    # capacity 1 per row and 1 pair in all: overflows at once for dense clouds
+    scratch, cnt = np.empty((n, 1), np.int64), np.zeros(n, np.int64)
+    pstart, mstart = np.zeros(n + 1, np.int64), np.zeros(n + 1, np.int64)
+    pj, mlist = np.empty(1, np.int64), np.empty(1, np.int64)
+    total, worst = K.build_pairs(x, y, r, n, skin, scratch, cnt, pstart, pj, mstart, mlist)
+    want = ref.neighbor_pairs(x, y, r, skin)
+    if worst > 1:
+        assert total == -1  # row overflow reported, nothing compacted
+        scratch = np.empty((n, worst), np.int64)
+        total, _ = K.build_pairs(x, y, r, n, skin, scratch, cnt, pstart, pj, mstart, mlist)
+    if total > 1:
+        pj, mlist = np.empty(total, np.int64), np.empty(total, np.int64)  # reallocate
+        assert K.build_pairs(x, y, r, n, skin, scratch, cnt, pstart, pj, mstart,
+                             mlist)[0] == total
+    assert total == len(want)
+    i = np.repeat(np.arange(n), np.diff(pstart))
+    got = np.column_stack([i, pj[:total]])
+    assert np.array_equal(got[np.lexsort((got[:, 1], got[:, 0]))], want)
+    # the partner index lists, for each grain, exactly the pairs where it is second
+    for g in range(n):
+        ps = mlist[mstart[g]: mstart[g + 1]]
+        assert np.all(pj[ps] == g) and np.all(np.diff(ps) > 0)
+    assert mstart[n] == total
 
 
 def test_simulation_reallocates_and_keeps_list_exact():
     x, y, r = _cloud(300, 11, spread=0.06)
     sim = Simulation(x, y, r, 1e-4 * np.ones(300), width_m=1.0, walls=False, g_m_s2=0.0,
                      skin_m=5e-4)
-    assert sim.stats[2] >= 1  # the initial capacity of 8 was too small and was grown
+    assert sim.stats[2] >= 1  # the initial capacities were too small and were grown
     assert np.array_equal(sim.neighbor_list(), ref.neighbor_pairs(x, y, r, 5e-4))
 
 
@@ -64,10 +74,12 @@ def test_projectile_list_overflow_is_reported_not_truncated():
     x = np.append(x, 0.025)
     y = np.append(y, 0.025)
     r = np.append(r, 0.02)
-    nbp = np.empty(3, np.int64)
-    count = K.build_projectile_list(x, y, r, 500, 500, 5e-4, nbp)
+    qj, qidx = np.empty(3, np.int64), np.empty(500, np.int64)
+    count = K.build_projectile_list(x, y, r, 500, 500, 5e-4, qj, qidx)
     assert count > 3
-    nbp = np.empty(count, np.int64)
-    assert K.build_projectile_list(x, y, r, 500, 500, 5e-4, nbp) == count
+    qj = np.empty(count, np.int64)
+    assert K.build_projectile_list(x, y, r, 500, 500, 5e-4, qj, qidx) == count
     d = np.hypot(x[:500] - 0.025, y[:500] - 0.025)
-    assert sorted(nbp) == list(np.flatnonzero(d < 0.02 + r[:500] + 5e-4))
+    near = np.flatnonzero(d < 0.02 + r[:500] + 5e-4)
+    assert sorted(qj) == list(near)
+    assert np.array_equal(np.flatnonzero(qidx >= 0), near) and np.all(qj[qidx[near]] == near)
