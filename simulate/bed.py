@@ -285,11 +285,25 @@ def cache_dir() -> Path:
     return Path(base) / "granimpact"
 
 
+def _code_hash() -> str:
+    """Hash of the force law and kernels: they decide a settled bed's every bit."""
+    here = Path(__file__).resolve().parent
+    h = hashlib.sha256()
+    for name in ("contact.py", "_kernels.py"):
+        h.update((here / name).read_bytes())
+    return h.hexdigest()[:16]
+
+
 def bed_key(config: BedConfig, model: ContactModel, settle_cfg: SettleConfig, seed: int) -> str:
-    """A hash of everything that determines a prepared bed."""
+    """A hash of everything that determines a prepared bed.
+
+    The parameters, the seed, and the source of the code that settles it:
+    a change to the kernels changes the bed's last bits, so it is prepared
+    again rather than taken from a stale cache.
+    """
     blob = json.dumps({"bed": asdict(config), "model": asdict(model),
                        "settle": asdict(settle_cfg), "seed": int(seed),
-                       "version": PREPARATION_VERSION}, sort_keys=True)
+                       "version": PREPARATION_VERSION, "code": _code_hash()}, sort_keys=True)
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 
