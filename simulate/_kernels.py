@@ -210,32 +210,32 @@ def build_projectile_list(x, y, r, n, ip, skin, qj, qidx):
 # forces
 # --------------------------------------------------------------------------
 
+@njit(inline="always", **JIT)
+def _body_pair(i, j, x, y, vx, vy, w, r, m, k, gn, gs, mu, sym):
+    """Whether bodies ``i`` and ``j`` touch, and the force of ``j`` on ``i``.
+
+    Returns (touching, f, dx, dy) with ``f`` as :func:`simulate.contact.pair_force`
+    (zeros when apart) and (dx, dy) the centre of ``j`` minus that of ``i``.
+    """
+    dx = x[j] - x[i]
+    dy = y[j] - y[i]
+    rs = r[i] + r[j]
+    if dx * dx + dy * dy >= rs * rs:
+        return False, (0.0, 0.0, 0.0, 0.0, 0.0, 0.0), dx, dy
+    mi = m[i]
+    mj = m[j]
+    f = pair_force(dx, dy, vx[i] - vx[j], vy[i] - vy[j], w[i], r[i], w[j], r[j],
+                   mi * mj / (mi + mj), k, gn, gs, mu, sym)
+    return True, f, dx, dy
+
+
 @njit(parallel=True, **JIT)
 def pair_forces(x, y, vx, vy, w, r, m, n, pstart, pj, k, gn, gs, mu, sym,
                 pfx, pfy, pta, ptb):
     """The force of every grain pair, once: on ``i`` (``-`` on ``j``), torques."""
     for i in prange(n):
-        xi = x[i]
-        yi = y[i]
-        vxi = vx[i]
-        vyi = vy[i]
-        wi = w[i]
-        ri = r[i]
-        mi = m[i]
         for p in range(pstart[i], pstart[i + 1]):
-            j = pj[p]
-            dx = x[j] - xi
-            dy = y[j] - yi
-            rs = ri + r[j]
-            if dx * dx + dy * dy >= rs * rs:
-                pfx[p] = 0.0
-                pfy[p] = 0.0
-                pta[p] = 0.0
-                ptb[p] = 0.0
-                continue
-            mj = m[j]
-            f = pair_force(dx, dy, vxi - vx[j], vyi - vy[j], wi, ri, w[j], r[j],
-                           mi * mj / (mi + mj), k, gn, gs, mu, sym)
+            f = _body_pair(i, pj[p], x, y, vx, vy, w, r, m, k, gn, gs, mu, sym)[1]
             pfx[p] = f[0]
             pfy[p] = f[1]
             pta[p] = f[4] * f[3]
@@ -290,17 +290,12 @@ def projectile_forces(x, y, vx, vy, w, r, m, ip, qj, nq, width, walls, g,
     nc = 0
     for a in range(nq):
         j = qj[a]
-        dx = x[j] - xp
-        dy = y[j] - yp
-        rs = rp + r[j]
-        if dx * dx + dy * dy >= rs * rs:
+        touching, f, dx, dy = _body_pair(ip, j, x, y, vx, vy, w, r, m, k, gn, gs, mu, sym)
+        if not touching:
             qfx[a] = 0.0
             qfy[a] = 0.0
             qtb[a] = 0.0
             continue
-        mj = m[j]
-        f = pair_force(dx, dy, vxp - vx[j], vyp - vy[j], wp, rp, w[j], r[j],
-                       mp * mj / (mp + mj), k, gn, gs, mu, sym)
         fxg += f[0]
         fyg += f[1]
         tqp += f[4] * f[3]
@@ -584,14 +579,10 @@ def contact_list(x, y, vx, vy, w, r, m, n, ip, pstart, pj, qj, nq, width, walls,
         wi = w[i]
         for p in range(pstart[i], pstart[i + 1]):
             j = pj[p]
-            dx = x[j] - xi
-            dy = y[j] - yi
-            rs = ri + r[j]
-            if dx * dx + dy * dy >= rs * rs:
+            touching, f, dx, dy = _body_pair(i, j, x, y, vx, vy, w, r, m, k, gn, gs, mu, sym)
+            if not touching:
                 continue
-            mj = m[j]
-            f = pair_force(dx, dy, vx[i] - vx[j], vy[i] - vy[j], wi, ri, w[j], r[j],
-                           mi * mj / (mi + mj), k, gn, gs, mu, sym)
+            rs = ri + r[j]
             d = np.sqrt(dx * dx + dy * dy)
             s = f[4] / d
             if c < cap:
@@ -632,17 +623,12 @@ def contact_list(x, y, vx, vy, w, r, m, n, ip, pstart, pj, qj, nq, width, walls,
         xp = x[ip]
         yp = y[ip]
         rp = r[ip]
-        mp = m[ip]
         for a in range(nq):
             j = qj[a]
-            dx = x[j] - xp
-            dy = y[j] - yp
-            rs = rp + r[j]
-            if dx * dx + dy * dy >= rs * rs:
+            touching, f, dx, dy = _body_pair(ip, j, x, y, vx, vy, w, r, m, k, gn, gs, mu, sym)
+            if not touching:
                 continue
-            mj = m[j]
-            f = pair_force(dx, dy, vx[ip] - vx[j], vy[ip] - vy[j], w[ip], rp, w[j], r[j],
-                           mp * mj / (mp + mj), k, gn, gs, mu, sym)
+            rs = rp + r[j]
             d = np.sqrt(dx * dx + dy * dy)
             s = f[4] / d
             if c < cap:
