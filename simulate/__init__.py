@@ -10,6 +10,7 @@ neighbour lists. The public surface:
 - beds: :class:`Bed`, :func:`prepare_bed`, :func:`check_bed`
 - runs: :func:`run_drop`, :class:`Run`, :func:`read_run`
 - the engine: :class:`Simulation`, :func:`binary_collision`
+- footage: :func:`render_footage` (a run filmed as a high-speed camera would)
 - speed: :func:`bench`
 """
 
@@ -25,11 +26,12 @@ from simulate.config import (
     get_preset,
 )
 from simulate.contact import binary_collision
+from simulate.footage import render_footage
 from simulate.run import DropConfig, Run, read_run, run_drop
 from simulate.simulation import Simulation
 
 __all__ = [
     "PRESETS", "Bed", "BedConfig", "ContactModel", "DropConfig", "Preset", "ProjectileConfig",
     "Run", "SettleConfig", "Simulation", "bench", "binary_collision", "check_bed", "get_preset",
-    "prepare_bed", "read_run", "run_drop",
+    "prepare_bed", "read_run", "render_footage", "run_drop",
 ]

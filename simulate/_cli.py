@@ -37,11 +37,22 @@ def _simulate(args) -> int:
         args.v0, out=args.out, preset=args.preset, duration_s=args.duration, dt_s=args.dt,
         seed=args.seed, snapshot_times_s=_floats(args.snapshots, "--snapshots"),
         contact_windows_s=_windows(args.contact_window), record_interval_s=args.record_interval,
-        damping=args.damping, bed=args.bed, progress=not args.no_progress,
+        damping=args.damping, bed=args.bed, frame_interval_s=args.frames,
+        progress=not args.no_progress,
     )
     m = run.meta
     print(json.dumps({"out": str(run.path), "v0_m_s": m["v0_m_s"], "steps": m["steps"],
                       "wall_s": round(m["wall_s"], 3), "snapshots": len(m["snapshots"])}))
+    return 0
+
+
+def _footage(args) -> int:
+    from simulate.footage import render_footage
+
+    path = render_footage(args.run, args.out, px_per_cm=args.px_per_cm,
+                          pre_impact_s=args.pre_impact, window_px=(args.width, args.height),
+                          progress=not args.no_progress)
+    print(json.dumps({"out": str(path), "sidecar": str(path.with_suffix(".json"))}))
     return 0
 
 
@@ -86,8 +97,22 @@ def register(sub) -> None:
     p.add_argument("--damping", choices=("heaviside", "symmetric"), default=None,
                    help="normal damping: heaviside (paper) or symmetric (cross-checks)")
     p.add_argument("--bed", default=None, help="a prepared bed NPZ to use instead of the preset's")
+    p.add_argument("--frames", type=float, default=0.0, metavar="INTERVAL_S",
+                   help="keep every grain's position at this interval, for footage (0: none)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=_simulate)
+
+    p = sub.add_parser("footage", help="film a simulated run as a high-speed camera would",
+                       description="Render a run recorded with --frames as a video the "
+                                   "tracker reads, with the true path in a JSON sidecar.")
+    p.add_argument("run", help="run folder (simulated with --frames)")
+    p.add_argument("--out", required=True, help="video to write (.avi)")
+    p.add_argument("--px-per-cm", type=float, default=12.0)
+    p.add_argument("--pre-impact", type=float, default=0.05, help="free fall shown, s")
+    p.add_argument("--width", type=int, default=640)
+    p.add_argument("--height", type=int, default=480)
+    p.add_argument("--no-progress", action="store_true")
+    p.set_defaults(func=_footage)
 
     p = sub.add_parser("bed", help="prepare (or load from the cache) a settled bed",
                        description="Place grains loosely and settle them under gravity to rest.")

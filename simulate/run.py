@@ -27,6 +27,7 @@ from simulate.config import Preset, _positive, get_preset
 from simulate.simulation import CONTACT_COLUMNS, Simulation, check_dt
 
 SNAPSHOT_DIR = "snapshots"
+FRAMES_FILE = "frames.npz"
 CONTACTS_FILE = "projectile_contacts.csv"
 
 
@@ -52,6 +53,9 @@ class DropConfig:
         are cut at it.
     skin_m : float
         Neighbour-list skin, m.
+    frame_interval_s : float
+        Keep every grain's position every this many seconds, for footage
+        (:func:`simulate.footage.render_footage`); 0: none.
     lead_time_s : float
         Free fall from release to first contact, s. Short, because the bed
         at rest still creeps at millimetres per second (see
@@ -66,6 +70,7 @@ class DropConfig:
     snapshot_times_s: tuple = ()
     contact_windows_s: tuple = ((0.100, 0.108),)
     skin_m: float = 5e-4
+    frame_interval_s: float = 0.0
     lead_time_s: float = 2e-5
 
     def __post_init__(self):
@@ -83,12 +88,16 @@ class DropConfig:
         _positive("record_interval_s", self.record_interval_s, "The default is 1e-5 s.")
         _positive("skin_m", self.skin_m, "The default is 5e-4 m.")
         _positive("lead_time_s", self.lead_time_s, "The default is 2e-5 s.", allow_zero=True)
-        ratio = self.record_interval_s / self.dt_s
-        if abs(ratio - round(ratio)) > 1e-6 or round(ratio) < 1:
-            raise InputError(
-                f"`record_interval_s` = {self.record_interval_s:g} s must be a whole multiple of "
-                f"`dt` = {self.dt_s:g} s."
-            )
+        for name in ("record_interval_s", "frame_interval_s"):
+            value = getattr(self, name)
+            ratio = value / self.dt_s
+            if (name == "frame_interval_s" and value == 0) or value < 0:
+                _positive(name, value, "Give an interval in s, or 0 for none.", allow_zero=True)
+                continue
+            if abs(ratio - round(ratio)) > 1e-6 or round(ratio) < 1:
+                raise InputError(
+                    f"`{name}` = {value:g} s must be a whole multiple of `dt` = {self.dt_s:g} s."
+                )
         times = tuple(float(t) for t in self.snapshot_times_s)
         for t in times:
             if not (0 <= t <= self.duration_s):
@@ -133,6 +142,10 @@ class Run:
         Each snapshot's arrays (see docs/formats.md).
     contacts : pandas.DataFrame
         Grain-projectile contacts over the recorded windows.
+    frames : dict or None
+        Every grain's position at each frame time (``t_s``, ``x_m``,
+        ``y_m`` of shape (frames, grains), ``r_m``, ``proj_x_m``,
+        ``proj_y_m``), when recorded.
     meta : dict
         The sidecar.
     """
@@ -141,6 +154,7 @@ class Run:
     path: Path | None = None
     snapshots: list = field(default_factory=list)
     contacts: pd.DataFrame | None = None
+    frames: dict | None = None
 
     @property
     def meta(self) -> dict:
@@ -174,7 +188,7 @@ def run_drop(v0_m_s: float, *, out=None, preset: str | Preset = "paper", duratio
              dt_s: float = 1e-6, seed: int = 0, snapshot_times_s=(),
              contact_windows_s=((0.100, 0.108),), record_interval_s: float = 1e-5,
              damping: str | None = None, bed: Bed | str | os.PathLike | None = None,
-             progress: bool = True, cache: bool = True) -> Run:
+             frame_interval_s: float = 0.0, progress: bool = True, cache: bool = True) -> Run:
     """Drop the projectile into a prepared bed and record the run.
 
     Parameters
@@ -196,6 +210,9 @@ def run_drop(v0_m_s: float, *, out=None, preset: str | Preset = "paper", duratio
     bed : Bed or path, optional
         A prepared bed to use instead of preparing (or loading from the
         cache) the preset's.
+    frame_interval_s : float
+        Keep every grain's position at this interval for footage
+        (``frames.npz``); 0 (default) for none.
     progress : bool
         Show a progress bar with simulated time and ETA.
     cache : bool
@@ -227,7 +244,7 @@ def run_drop(v0_m_s: float, *, out=None, preset: str | Preset = "paper", duratio
     check_dt(dt_s, pre.model, m_min)
     drop = DropConfig(v0_m_s=v0_m_s, duration_s=duration_s, dt_s=dt_s,
                       record_interval_s=record_interval_s, snapshot_times_s=snapshot_times_s,
-                      contact_windows_s=contact_windows_s)
+                      contact_windows_s=contact_windows_s, frame_interval_s=frame_interval_s)
     out = Path(out) if out is not None else None
     if out is not None and out.exists() and not out.is_dir():
         raise InputError(f"--out {out} is a file; give a folder for the run.")
@@ -251,7 +268,7 @@ def run_drop(v0_m_s: float, *, out=None, preset: str | Preset = "paper", duratio
         width_m=bed.config.width_m, model=pre.model, g_m_s2=bed.config.g_m_s2, dt_s=drop.dt_s,
         skin_m=drop.skin_m, projectile=True, t0_s=-n_lead * drop.dt_s,
     )
-    records, contacts, snaps = _integrate(sim, drop, n_lead, bed, progress)
+    records, contacts, snaps, frames = _integrate(sim, drop, n_lead, bed, progress)
     wall = time.perf_counter() - t_wall
 
     surface = bed.surface_y_m
@@ -296,10 +313,11 @@ def run_drop(v0_m_s: float, *, out=None, preset: str | Preset = "paper", duratio
         "snapshots": [{"t_s": s["t_s"], "file": f"{SNAPSHOT_DIR}/snap_{i:04d}.npz"}
                       for i, s in enumerate(snaps)],
         "projectile_contacts": CONTACTS_FILE if contacts is not None else None,
+        "frames": FRAMES_FILE if frames is not None else None,
         "contact_windows_s": [list(w) for w in drop.contact_windows_s],
     }
     traj = Trajectory(data=data, meta=meta, name=out.name if out is not None else "simulation")
-    run = Run(trajectory=traj, path=None, snapshots=snaps, contacts=contacts)
+    run = Run(trajectory=traj, path=None, snapshots=snaps, contacts=contacts, frames=frames)
     if out is not None:
         with atomic_dir(out) as tmp:
             write_trajectory(tmp / "trajectory.csv", data, meta)
@@ -309,6 +327,9 @@ def run_drop(v0_m_s: float, *, out=None, preset: str | Preset = "paper", duratio
                     np.savez_compressed(fh, **s)
             if contacts is not None:
                 contacts.to_csv(tmp / CONTACTS_FILE, index=False, float_format="%.10g")
+            if frames is not None:
+                with open(tmp / FRAMES_FILE, "wb") as fh:
+                    np.savez_compressed(fh, **frames)
         run.path = out
         run.trajectory = read_trajectory(out / "trajectory.csv")
     return run
@@ -331,13 +352,17 @@ def _integrate(sim: Simulation, drop: DropConfig, n_lead: int, bed: Bed, progres
         marks.update((a, b))
     chunk = max(rec_every, int(round(1e-3 / drop.dt_s)))
     marks.update(range(0, end, chunk))
+    frame_steps = set()
+    if drop.frame_interval_s > 0:
+        frame_steps = set(range(0, end + 1, drop.step_of(drop.frame_interval_s)))
+        marks.update(frame_steps)
     marks = sorted(m for m in marks if 0 <= m <= end)
     snap_steps = {drop.step_of(t): t for t in drop.snapshot_times_s}
 
     def now():  # step index relative to impact
         return sim.step - n_lead
 
-    records, contact_rows, snaps = [], [], []
+    records, contact_rows, snaps, shots = [], [], [], []
     bar = None
     if progress:
         from tqdm.auto import tqdm
@@ -361,6 +386,9 @@ def _integrate(sim: Simulation, drop: DropConfig, n_lead: int, bed: Bed, progres
                     bar.update(now() * drop.dt_s - bar.n)
             if target in snap_steps:
                 snaps.append(_snapshot(sim, snap_steps.pop(target), bed.surface_y_m))
+            if target in frame_steps:
+                shots.append((target * drop.dt_s, sim.x.astype(np.float32),
+                              sim.y.astype(np.float32)))
     finally:
         if bar is not None:
             bar.close()
@@ -370,7 +398,18 @@ def _integrate(sim: Simulation, drop: DropConfig, n_lead: int, bed: Bed, progres
         arr = np.concatenate(contact_rows) if contact_rows else np.empty((0, len(cols)))
         contacts = pd.DataFrame(arr, columns=cols)
         contacts["grain"] = contacts["grain"].astype(np.int64)
-    return records, contacts, snaps
+    frames = None
+    if shots:
+        n = sim.n_grains
+        frames = {
+            "t_s": np.array([s[0] for s in shots]),
+            "x_m": np.stack([s[1][:n] for s in shots]),
+            "y_m": np.stack([s[2][:n] for s in shots]),
+            "proj_x_m": np.array([float(s[1][n]) for s in shots]),
+            "proj_y_m": np.array([float(s[2][n]) for s in shots]),
+            "r_m": sim.r[:n].copy(),
+        }
+    return records, contacts, snaps, frames
 
 
 def _snapshot(sim: Simulation, t_s: float, surface_y_m: float) -> dict:
@@ -405,6 +444,10 @@ def read_run(path) -> Run:
     contacts = None
     if traj.meta.get("projectile_contacts"):
         contacts = pd.read_csv(path / traj.meta["projectile_contacts"])
-    return Run(trajectory=traj, path=path, snapshots=snaps, contacts=contacts)
+    frames = None
+    if traj.meta.get("frames"):
+        with np.load(path / traj.meta["frames"], allow_pickle=False) as z:
+            frames = {k: z[k] for k in z.files}
+    return Run(trajectory=traj, path=path, snapshots=snaps, contacts=contacts, frames=frames)
 
 

@@ -1,0 +1,149 @@
+"""Footage of a simulated drop, as a high-speed camera would film it.
+
+A run recorded with ``frame_interval_s`` keeps every grain's position at each
+frame (``frames.npz`` in the run folder). :func:`render_footage` draws them
+as the experiment looks (paper Fig. 1): a light backdrop, black large
+cylinders, grey small ones and a dark projectile, anti-aliased at sub-pixel
+precision, and writes a video the tracker reads like a camera's.
+
+Before impact nothing but free fall happens: the bed is at rest and the
+projectile falls at v0 - g t, which velocity Verlet integrates exactly. The
+footage therefore starts ``pre_impact_s`` before impact with the projectile
+placed on that parabola over the bed's initial state, so that the tracker
+can fit the free fall as it does on real footage.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from granimpact._io import atomic_path
+from granimpact.errors import InputError
+
+#: Grey levels: backdrop, small grains, large grains, projectile.
+LEVELS = (205, 125, 30, 55)
+
+
+def _frames(run) -> dict:
+    from simulate.run import Run, read_run
+
+    run = run if isinstance(run, Run) else read_run(run)
+    if run.frames is None:
+        raise InputError(
+            f"run {run.path} has no frames; simulate it with --frames INTERVAL_S "
+            "(frame_interval_s=...) to film it.")
+    return run, run.frames
+
+
+def render_footage(run, out, *, px_per_cm: float = 12.0, pre_impact_s: float = 0.05,
+                   window_px=(640, 480), progress: bool = True) -> Path:
+    """Render a recorded run as a video file.
+
+    Parameters
+    ----------
+    run : Run or path
+        A run folder (or :class:`simulate.Run`) recorded with frames.
+    out : path
+        Video to write (``.avi``, Motion-JPEG), atomically.
+    px_per_cm : float
+        Scale, pixels per centimetre.
+    pre_impact_s : float
+        Free fall shown before impact, s.
+    window_px : (int, int)
+        Frame width and height, px, at most; the view is centred on the
+        projectile's column, with the bed surface 40% down the frame.
+    progress : bool
+        Show a progress bar.
+
+    Returns
+    -------
+    Path
+        The video. Its frame rate is the recording's (1 / frame interval); a
+        sidecar ``<out>.json`` holds fps, px_per_cm, the surface row and the
+        true path of the projectile's centre in pixels, frame by frame.
+    """
+    import cv2
+
+    from granimpact._io import write_json
+
+    run, fr = _frames(run)
+    if not px_per_cm > 0:
+        raise InputError(f"`px_per_cm` must be > 0, got {px_per_cm!r}.")
+    if not pre_impact_s >= 0:
+        raise InputError(f"`pre_impact_s` must be >= 0, got {pre_impact_s!r}.")
+    meta = run.meta
+    t = fr["t_s"]
+    dt = float(np.median(np.diff(t))) if t.size > 1 else 1e-3
+    g = float(meta["g_m_s2"])
+    v0 = float(meta["v0_m_s"])
+    # the recording starts at impact; prepend the free fall on the analytic parabola
+    i0 = int(np.argmin(np.abs(t)))
+    n_pre = int(round(pre_impact_s / dt))
+    t_pre = t[i0] + dt * np.arange(-n_pre, 0)
+    yp0, xp0 = float(fr["proj_y_m"][i0]), float(fr["proj_x_m"][i0])
+    times = np.concatenate([t_pre, t[i0:]])
+    proj_y = np.concatenate([yp0 - v0 * (t_pre - t[i0]) - 0.5 * g * (t_pre - t[i0]) ** 2,
+                             fr["proj_y_m"][i0:]])
+    proj_x = np.concatenate([np.full(n_pre, xp0), fr["proj_x_m"][i0:]])
+
+    scale = px_per_cm * 100.0
+    w_px, h_px = (int(v) for v in window_px)
+    width_m = float(meta["container_width_m"])
+    w_px = min(w_px, int(math.ceil(width_m * scale)))
+    surface = float(meta["surface_y_m"])
+    left = min(max(xp0 - 0.5 * w_px / scale, 0.0), max(width_m - w_px / scale, 0.0))
+    top = surface + 0.4 * h_px / scale  # metres at row 0
+
+    def to_px(x_m, y_m):
+        return (x_m - left) * scale, (top - y_m) * scale
+
+    r = fr["r_m"]
+    large = r > 0.5 * (r.min() + r.max()) if r.max() > r.min() else np.zeros(r.size, bool)
+    rp = float(meta["projectile_radius_m"])
+    shift = 4  # sub-pixel bits of cv2.circle
+    k = 1 << shift
+    out = Path(out)
+    truth = []
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=len(times), desc="footage", unit="frame", disable=None)
+    with atomic_path(out, suffix=".avi") as tmp:
+        vw = cv2.VideoWriter(str(tmp), cv2.VideoWriter_fourcc(*"MJPG"), 1.0 / dt, (w_px, h_px),
+                             False)
+        if not vw.isOpened():
+            raise InputError(f"OpenCV cannot write {out}; give a path ending in .avi.")
+        try:
+            for f, tf in enumerate(times):
+                row = i0 if f < n_pre else i0 + f - n_pre
+                gx, gy = to_px(fr["x_m"][row].astype(float), fr["y_m"][row].astype(float))
+                img = np.full((h_px, w_px), LEVELS[0], np.uint8)
+                rr = r * scale
+                vis = (gx + rr > 0) & (gx - rr < w_px) & (gy + rr > 0) & (gy - rr < h_px)
+                for j in np.flatnonzero(vis):
+                    cv2.circle(img, (int(round(gx[j] * k)), int(round(gy[j] * k))),
+                               int(round(rr[j] * k)), LEVELS[2] if large[j] else LEVELS[1],
+                               -1, cv2.LINE_AA, shift)
+                px, py = to_px(proj_x[f], proj_y[f])
+                cv2.circle(img, (int(round(px * k)), int(round(py * k))),
+                           int(round(rp * scale * k)), LEVELS[3], -1, cv2.LINE_AA, shift)
+                vw.write(img)
+                truth.append((f, float(tf), px, py))
+                if bar is not None:
+                    bar.update()
+        finally:
+            vw.release()
+            if bar is not None:
+                bar.close()
+    write_json(out.with_suffix(".json"), {
+        "fps": 1.0 / dt, "px_per_cm": px_per_cm, "surface_y_px": (top - surface) * scale,
+        "impact_frame": n_pre, "v0_m_s": v0, "diameter_m": 2 * rp,
+        "truth": {"frame": [t_[0] for t_ in truth], "t_s": [t_[1] for t_ in truth],
+                  "x_px": [t_[2] for t_ in truth], "y_px": [t_[3] for t_ in truth]},
+        "run": str(run.path) if run.path else None,
+    })
+    return out

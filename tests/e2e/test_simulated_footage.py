@@ -1,0 +1,50 @@
+"""The loop closed: simulate a drop, film it, track the film, recover the path."""
+
+import json
+
+import numpy as np
+import pytest
+
+import tracking
+from granimpact.cli import main
+
+
+@pytest.fixture(scope="module")
+def film(tmp_path_factory):
+    d = tmp_path_factory.mktemp("film")
+    assert main(["simulate", "--v0", "0.8", "--preset", "tiny", "--duration", "0.06",
+                 "--frames", "0.001", "--contact-window", "none", "--out", str(d / "run"),
+                 "--no-progress"]) == 0
+    assert main(["footage", str(d / "run"), "--out", str(d / "drop.avi"), "--px-per-cm", "20",
+                 "--height", "160", "--pre-impact", "0.02", "--no-progress"]) == 0
+    return d / "drop.avi", json.loads((d / "drop.json").read_text())
+
+
+def test_tracker_recovers_the_simulated_path(film):
+    video, truth = film
+    res = tracking.track_video(video, fps=truth["fps"], diameter_m=truth["diameter_m"],
+                               px_per_cm=truth["px_per_cm"])
+    assert res, res.reason
+    d = res.trajectory.data
+    ok = np.isfinite(d["y_px"].to_numpy())
+    f = d["frame"].to_numpy()[ok].astype(int)
+    tx, ty = np.array(truth["truth"]["x_px"]), np.array(truth["truth"]["y_px"])
+    err = np.hypot(d["x_px"].to_numpy()[ok] - tx[f], d["y_px"].to_numpy()[ok] - ty[f])
+    assert ok.mean() >= 0.99  # every frame with the disk in view is tracked
+    assert np.sqrt(np.mean(err**2)) < 0.3  # sub-pixel, against the simulation's own path
+    # t = 0 differs by definition: first contact with the highest grain (simulation)
+    # against the bottom crossing the mean surface line (tracking), a few frames later
+    # on a rough bed; the impact speed agrees to a few percent
+    assert 0 <= res.trajectory.meta["impact_frame"] - truth["impact_frame"] < 5
+    assert res.trajectory.meta["v0_m_s"] == pytest.approx(truth["v0_m_s"], rel=0.05)
+
+
+def test_footage_needs_recorded_frames(tmp_path, capsys):
+    assert main(["simulate", "--v0", "0.5", "--preset", "tiny", "--duration", "0.002",
+                 "--contact-window", "none", "--out", str(tmp_path / "run"),
+                 "--no-progress"]) == 0
+    capsys.readouterr()
+    rc = main(["footage", str(tmp_path / "run"), "--out", str(tmp_path / "x.avi")])
+    err = capsys.readouterr().err
+    assert rc == 2 and "--frames" in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "x.avi").exists()
