@@ -9,6 +9,7 @@ from snapshots). :func:`compare_runs` also writes ``summary.json``,
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -63,6 +64,9 @@ class RunAnalysis:
     spectrum: dict
     force_laws: dict
     mean_force: FitResult
+    #: The same spectrum at the run's own sampling rate, when that is well above
+    #: the common rate (a 100 kHz simulation beside 1-2 kHz footage); else None.
+    spectrum_native: dict | None = None
 
     @property
     def name(self) -> str:
@@ -71,6 +75,7 @@ class RunAnalysis:
     def row(self) -> dict:
         """One flat row of ``runs.csv`` (SI units in the names)."""
         pen, w = self.penetration, self.spectrum["whittle"]
+        nat = self.spectrum_native["whittle"] if self.spectrum_native else None
         fl = self.force_laws
         best = min((k for k, f in fl.items() if f.ok), key=lambda k: fl[k].stats["aic"],
                    default="")
@@ -90,6 +95,10 @@ class RunAnalysis:
             "beta_hi": w.stats.get("beta_hi", math.nan) if w else math.nan,
             "beta_binned": self.spectrum["binned"].get("beta"),
             "beta_binned_err": self.spectrum["binned"].err("beta"),
+            "beta_native": nat.get("beta") if nat else math.nan,
+            "beta_native_err": nat.err("beta") if nat else math.nan,
+            "native_rate_hz": (self.spectrum_native["rate_hz"] if self.spectrum_native
+                               else math.nan),
             "t_stop_s": self.stopping.get("t_stop_s"), "depth_m": self.stopping.get("depth_m"),
             "mean_force_N": self.mean_force.get("F_N"),
             "mean_force_err_N": self.mean_force.err("F_N"),
@@ -101,6 +110,8 @@ class RunAnalysis:
         out = [self.penetration.parabola, self.penetration.line, self.penetration.flatness,
                self.stopping, self.spectrum["whittle"], self.spectrum["binned"],
                self.mean_force]
+        if self.spectrum_native:
+            out += [self.spectrum_native["whittle"], self.spectrum_native["binned"]]
         return out + list(self.force_laws.values())
 
 
@@ -272,7 +283,17 @@ def analyse_run(run: Run, *, impact_end_s=PAPER_IMPACT_END_S, collapse_s=PAPER_C
             {k: FitResult.failed(k, "force-law fits were not asked for")
              for k in ("constant", "Katsuragi-Durian", "Poncelet")})
     mf = fits.mean_force(run)
-    return RunAnalysis(run, reg, pen, stop, spec, laws, mf)
+    native = None
+    own = spectra.native_rate_hz(run.trajectory)
+    if reg.ok and rate_hz is not None and own > 1.5 * rate_hz:
+        native = spectra.drag_spectrum(run.trajectory, window_s=reg.penetration_window_s,
+                                       quantity=spectrum_quantity, rate_hz=own,
+                                       band_hz=band_hz)
+        native["rate_hz"] = own
+        for key in ("whittle", "binned"):
+            native[key] = dataclasses.replace(
+                native[key], name=f"{native[key].name}, at the run's own {own:.0f} Hz")
+    return RunAnalysis(run, reg, pen, stop, spec, laws, mf, native)
 
 
 def analyse_forces(runs: list[Run], *, times_s=None, tol_s: float = 2e-3,

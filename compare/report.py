@@ -152,11 +152,15 @@ def _headline(comp: Comparison) -> str:
         if r is None:
             return "-"
         w = r.spectrum["whittle"]
+        nat = r.spectrum_native["whittle"] if r.spectrum_native else None
+        own = (f"; at its own {r.spectrum_native['rate_hz']:.0f} Hz: "
+               f"{_fmt(nat['beta'])} [{_fmt(nat.stats['beta_lo'])}, "
+               f"{_fmt(nat.stats['beta_hi'])}], {_window(nat)}" if nat else "")
         if not w:
-            return f'<span class="fail">{_e(w.reason)}</span>'
+            return f'<span class="fail">{_e(w.reason)}</span>{own}'
         note = f' <span class="fail">({_e(w.stats["note"])})</span>' if w.stats.get("note") else ""
         return (f"{_fmt(w['beta'])} [{_fmt(w.stats['beta_lo'])}, {_fmt(w.stats['beta_hi'])}] "
-                f"({_e(r.name)}, {r.run.v0_m_s * 100:.0f} cm/s, {_window(w)}){note}")
+                f"({_e(r.name)}, {r.run.v0_m_s * 100:.0f} cm/s, {_window(w)}){note}{own}")
 
     add("drag spectrum exponent beta, 95% interval", beta,
         "2.1 &plusmn; 0.2 (v0 = 238 cm/s, 0.02&ndash;0.15 s)")

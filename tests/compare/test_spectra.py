@@ -108,3 +108,18 @@ def test_bad_inputs():
     with pytest.raises(InputError, match="F_N"):
         acceleration_series(tr, quantity="F")
     assert not drag_spectrum(tr, window_s=(0.02, 0.025))["whittle"]
+
+
+def test_simulation_spectrum_also_at_its_own_rate(comparison):
+    # footage at 2000 fps sets the common rate; each simulation run is also fitted at
+    # its own rate, where the band is wide enough for the f^-2.1 drag it was made with
+    comp, _ = comparison
+    sims = [r for r in comp.runs if r.run.source == "simulation"]
+    assert sims
+    for r in sims:
+        row = r.row()
+        assert row["native_rate_hz"] > 1.5 * comp.settings["spectrum_rate_hz"]
+        assert abs(row["beta_native"] - 2.1) < 3 * row["beta_native_err"] + 0.15
+    for r in comp.runs:
+        if r.run.source == "tracking":
+            assert r.spectrum_native is None
