@@ -560,6 +560,20 @@ def advance(x, y, vx, vy, w, fx, fy, tq, r, m, inv_m, inv_i, n, ip, L, Q, nq,
 # observables
 # --------------------------------------------------------------------------
 
+@njit(inline="always", **JIT)
+def _store(out, c, a, b, f, x0, y0, dx, dy, overlap):
+    """Row ``c`` of the contact list, if it fits: bodies, forces, point, overlap."""
+    if c < out.shape[0]:
+        s = f[4] / np.sqrt(dx * dx + dy * dy)
+        out[c, 0] = a
+        out[c, 1] = b
+        out[c, 2] = f[2]
+        out[c, 3] = abs(f[3])
+        out[c, 4] = x0 + s * dx
+        out[c, 5] = y0 + s * dy
+        out[c, 6] = overlap
+
+
 @njit(**JIT)
 def contact_list(x, y, vx, vy, w, r, m, n, ip, pstart, pj, qj, nq, width, walls,
                  k, gn, gs, mu, sym, out, fsum):
@@ -569,7 +583,6 @@ def contact_list(x, y, vx, vy, w, r, m, n, ip, pstart, pj, qj, nq, width, walls,
     each contact's ``|fn|`` to ``fsum`` of the grains involved. Returns the
     number of contacts (more than ``out.shape[0]``: call again with more).
     """
-    cap = out.shape[0]
     c = 0
     for i in range(n):
         xi = x[i]
@@ -582,17 +595,7 @@ def contact_list(x, y, vx, vy, w, r, m, n, ip, pstart, pj, qj, nq, width, walls,
             touching, f, dx, dy = _body_pair(i, j, x, y, vx, vy, w, r, m, k, gn, gs, mu, sym)
             if not touching:
                 continue
-            rs = ri + r[j]
-            d = np.sqrt(dx * dx + dy * dy)
-            s = f[4] / d
-            if c < cap:
-                out[c, 0] = i
-                out[c, 1] = j
-                out[c, 2] = f[2]
-                out[c, 3] = abs(f[3])
-                out[c, 4] = xi + s * dx
-                out[c, 5] = yi + s * dy
-                out[c, 6] = rs - d
+            _store(out, c, i, j, f, xi, yi, dx, dy, ri + r[j] - np.sqrt(dx * dx + dy * dy))
             c += 1
             fsum[i] += abs(f[2])
             fsum[j] += abs(f[2])
@@ -607,16 +610,7 @@ def contact_list(x, y, vx, vy, w, r, m, n, ip, pstart, pj, qj, nq, width, walls,
                 if dx * dx + dy * dy >= ri * ri:
                     continue
                 f = pair_force(dx, dy, vx[i], vy[i], wi, ri, 0.0, 0.0, mi, k, gn, gs, mu, sym)
-                d = np.sqrt(dx * dx + dy * dy)
-                s = f[4] / d
-                if c < cap:
-                    out[c, 0] = i
-                    out[c, 1] = code
-                    out[c, 2] = f[2]
-                    out[c, 3] = abs(f[3])
-                    out[c, 4] = xi + s * dx
-                    out[c, 5] = yi + s * dy
-                    out[c, 6] = ri - d
+                _store(out, c, i, code, f, xi, yi, dx, dy, ri - np.sqrt(dx * dx + dy * dy))
                 c += 1
                 fsum[i] += abs(f[2])
     if ip >= 0:
@@ -628,17 +622,7 @@ def contact_list(x, y, vx, vy, w, r, m, n, ip, pstart, pj, qj, nq, width, walls,
             touching, f, dx, dy = _body_pair(ip, j, x, y, vx, vy, w, r, m, k, gn, gs, mu, sym)
             if not touching:
                 continue
-            rs = rp + r[j]
-            d = np.sqrt(dx * dx + dy * dy)
-            s = f[4] / d
-            if c < cap:
-                out[c, 0] = j
-                out[c, 1] = ip
-                out[c, 2] = f[2]
-                out[c, 3] = abs(f[3])
-                out[c, 4] = xp + s * dx
-                out[c, 5] = yp + s * dy
-                out[c, 6] = rs - d
+            _store(out, c, j, ip, f, xp, yp, dx, dy, rp + r[j] - np.sqrt(dx * dx + dy * dy))
             c += 1
             fsum[j] += abs(f[2])
     return c
