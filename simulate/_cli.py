@@ -37,7 +37,8 @@ def _simulate(args) -> int:
         args.v0, out=args.out, preset=args.preset, duration_s=args.duration, dt_s=args.dt,
         seed=args.seed, snapshot_times_s=_floats(args.snapshots, "--snapshots"),
         contact_windows_s=_windows(args.contact_window), record_interval_s=args.record_interval,
-        damping=args.damping, bed=args.bed, frame_interval_s=args.frames,
+        damping=args.damping, tangential=args.tangential, bed=args.bed,
+        frame_interval_s=args.frames,
         progress=not args.no_progress,
     )
     m = run.meta
@@ -96,6 +97,9 @@ def register(sub) -> None:
                    help="trajectory sampling interval, s")
     p.add_argument("--damping", choices=("heaviside", "symmetric"), default=None,
                    help="normal damping: heaviside (paper) or symmetric (cross-checks)")
+    p.add_argument("--tangential", choices=("viscous", "spring"), default=None,
+                   help="tangential law of the run: viscous (paper, Eq. 1) or spring "
+                        "(Cundall-Strack, static friction); beds always settle with the spring")
     p.add_argument("--bed", default=None, help="a prepared bed NPZ to use instead of the preset's")
     p.add_argument("--frames", type=float, default=0.0, metavar="INTERVAL_S",
                    help="keep every grain's position at this interval, for footage (0: none)")

@@ -25,6 +25,15 @@ the work was split: results are identical for any number of threads.
 A list that outgrows its array is reported (the true count is returned) and
 reallocated by the caller, never silently truncated.
 
+Tangential springs (``kt > 0``, the Cundall-Strack form of
+:func:`simulate.contact.tangential_spring_force`) keep one number per
+contact: ``ph[p]`` per grain pair, ``qh[a]`` per projectile neighbour and
+``wh[i, c]`` per body and wall (left, right, floor). A rebuilt list takes
+each pair's spring over from the old one. With ``kt = 0`` (the paper's law)
+none of them is read or written. ``dth`` is the time over which this
+evaluation adds the slip to the springs: the step, or 0 to evaluate the
+state without advancing it.
+
 Note on numba's cache: a kernel's cache is keyed to this file. The contact
 law lives in :mod:`simulate.contact`; after editing it, clear the
 ``__pycache__`` folder of this package.
@@ -211,7 +220,7 @@ def build_projectile_list(x, y, r, n, ip, skin, qj, qidx):
 # --------------------------------------------------------------------------
 
 @njit(inline="always", **JIT)
-def _body_pair(i, j, x, y, vx, vy, w, r, m, k, gn, gs, mu, sym):
+def _body_pair(i, j, x, y, vx, vy, w, r, m, k, gn, gs, mu, sym, xi, kt, dth):
     """Whether bodies ``i`` and ``j`` touch, and the force of ``j`` on ``i``.
 
     Returns (touching, f, dx, dy) with ``f`` as :func:`simulate.contact.pair_force`
@@ -221,54 +230,68 @@ def _body_pair(i, j, x, y, vx, vy, w, r, m, k, gn, gs, mu, sym):
     dy = y[j] - y[i]
     rs = r[i] + r[j]
     if dx * dx + dy * dy >= rs * rs:
-        return False, (0.0, 0.0, 0.0, 0.0, 0.0, 0.0), dx, dy
+        return False, (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0), dx, dy
     mi = m[i]
     mj = m[j]
     f = pair_force(dx, dy, vx[i] - vx[j], vy[i] - vy[j], w[i], r[i], w[j], r[j],
-                   mi * mj / (mi + mj), k, gn, gs, mu, sym)
+                   mi * mj / (mi + mj), k, gn, gs, mu, sym, xi, kt, dth)
     return True, f, dx, dy
 
 
 @njit(parallel=True, **JIT)
-def pair_forces(x, y, vx, vy, w, r, m, n, pstart, pj, k, gn, gs, mu, sym,
+def pair_forces(x, y, vx, vy, w, r, m, n, pstart, pj, k, gn, gs, mu, sym, kt, dth, ph,
                 pfx, pfy, pta, ptb):
     """The force of every grain pair, once: on ``i`` (``-`` on ``j``), torques."""
+    spring = kt > 0.0
     for i in prange(n):
         for p in range(pstart[i], pstart[i + 1]):
-            f = _body_pair(i, pj[p], x, y, vx, vy, w, r, m, k, gn, gs, mu, sym)[1]
+            xi = ph[p] if spring else 0.0
+            f = _body_pair(i, pj[p], x, y, vx, vy, w, r, m, k, gn, gs, mu, sym, xi, kt, dth)[1]
             pfx[p] = f[0]
             pfy[p] = f[1]
             pta[p] = f[4] * f[3]
             ptb[p] = f[5] * f[3]
+            if spring:
+                ph[p] = f[6]
 
 
 @njit(inline="always", **JIT)
-def _walls(xi, yi, vxi, vyi, wi, ri, mi, width, k, gn, gs, mu, sym):
-    """Force and torque of the left wall, right wall and floor on one body."""
+def _wall_dist(code, xi, yi, width):
+    """Vector from a body's centre to its nearest point on wall ``code``."""
+    if code == WALL_LEFT:
+        return -xi, 0.0
+    if code == WALL_RIGHT:
+        return width - xi, 0.0
+    return 0.0, -yi
+
+
+@njit(inline="always", **JIT)
+def _walls(i, xi, yi, vxi, vyi, wi, ri, mi, width, k, gn, gs, mu, sym, kt, dth, wh):
+    """Force and torque of the left wall, right wall and floor on body ``i``."""
     fx = 0.0
     fy = 0.0
     tq = 0.0
-    if xi < ri:
-        f = pair_force(-xi, 0.0, vxi, vyi, wi, ri, 0.0, 0.0, mi, k, gn, gs, mu, sym)
+    spring = kt > 0.0
+    for c in range(3):
+        dx, dy = _wall_dist(WALL_LEFT - c, xi, yi, width)
+        if dx * dx + dy * dy >= ri * ri:
+            if spring:
+                wh[i, c] = 0.0
+            continue
+        h = wh[i, c] if spring else 0.0
+        f = pair_force(dx, dy, vxi, vyi, wi, ri, 0.0, 0.0, mi, k, gn, gs, mu, sym, h, kt, dth)
         fx += f[0]
         fy += f[1]
         tq += f[4] * f[3]
-    if width - xi < ri:
-        f = pair_force(width - xi, 0.0, vxi, vyi, wi, ri, 0.0, 0.0, mi, k, gn, gs, mu, sym)
-        fx += f[0]
-        fy += f[1]
-        tq += f[4] * f[3]
-    if yi < ri:
-        f = pair_force(0.0, -yi, vxi, vyi, wi, ri, 0.0, 0.0, mi, k, gn, gs, mu, sym)
-        fx += f[0]
-        fy += f[1]
-        tq += f[4] * f[3]
+        if spring:
+            wh[i, c] = f[6]
     return fx, fy, tq
 
 
 @njit(**JIT)
 def projectile_forces(x, y, vx, vy, w, r, m, ip, qj, nq, width, walls, g,
-                      k, gn, gs, mu, sym, fx, fy, tq, qfx, qfy, qtb, pc, pc_row):
+                      k, gn, gs, mu, sym, kt, dth, qh, wh, fx, fy, tq, qfx, qfy, qtb, pc,
+                      pc_row):
     """Forces between the projectile and its grains; walls; gravity.
 
     Writes the projectile's force and torque, and the reaction on each of
@@ -288,9 +311,14 @@ def projectile_forces(x, y, vx, vy, w, r, m, ip, qj, nq, width, walls, g,
     fyg = 0.0
     tqp = 0.0
     nc = 0
+    spring = kt > 0.0
     for a in range(nq):
         j = qj[a]
-        touching, f, dx, dy = _body_pair(ip, j, x, y, vx, vy, w, r, m, k, gn, gs, mu, sym)
+        xi = qh[a] if spring else 0.0
+        touching, f, dx, dy = _body_pair(ip, j, x, y, vx, vy, w, r, m, k, gn, gs, mu, sym,
+                                         xi, kt, dth)
+        if spring:
+            qh[a] = f[6]
         if not touching:
             qfx[a] = 0.0
             qfy[a] = 0.0
@@ -315,7 +343,7 @@ def projectile_forces(x, y, vx, vy, w, r, m, ip, qj, nq, width, walls, g,
     fxp = fxg
     fyp = fyg - mp * g
     if walls:
-        f = _walls(xp, yp, vxp, vyp, wp, rp, mp, width, k, gn, gs, mu, sym)
+        f = _walls(ip, xp, yp, vxp, vyp, wp, rp, mp, width, k, gn, gs, mu, sym, kt, dth, wh)
         fxp += f[0]
         fyp += f[1]
         tqp += f[2]
@@ -328,7 +356,7 @@ def projectile_forces(x, y, vx, vy, w, r, m, ip, qj, nq, width, walls, g,
 @njit(parallel=True, **JIT)
 def sum_kick_drift(x, y, vx, vy, w, r, m, inv_m, inv_i, n, pstart, mstart, mlist,
                    pfx, pfy, pta, ptb, qidx, qfx, qfy, qtb, has_q, width, walls, g, drag,
-                   k, gn, gs, mu, sym, fx, fy, tq, h, dt, xref, yref, lim2):
+                   k, gn, gs, mu, sym, kt, dth, wh, fx, fy, tq, h, dt, xref, yref, lim2):
     """Each grain sums its forces, then ``v += h f/m`` and, if ``dt > 0``,
     ``x += dt v``. Returns how many grains are now more than ``sqrt(lim2)``
     from where the list was built.
@@ -364,7 +392,8 @@ def sum_kick_drift(x, y, vx, vy, w, r, m, inv_m, inv_i, n, pstart, mstart, mlist
                 fyi += qfy[a]
                 tqi += qtb[a]
         if walls:
-            f = _walls(xi, yi, vxi, vyi, wi, r[i], mi, width, k, gn, gs, mu, sym)
+            f = _walls(i, xi, yi, vxi, vyi, wi, r[i], mi, width, k, gn, gs, mu, sym, kt, dth,
+                       wh)
             fxi += f[0]
             fyi += f[1]
             tqi += f[2]
@@ -421,9 +450,18 @@ def kick_drift(x, y, vx, vy, w, fx, fy, tq, inv_m, inv_i, nbody, h, dt, xref, yr
 
 
 @njit(**JIT)
-def _rebuild(x, y, r, n, skin, L, xref, yref, stats):
-    """Rebuild the grain list in the arrays of ``L``, growing them as needed."""
-    scratch, cnt, pstart, pj, mstart, mlist, pfx, pfy, pta, ptb = L
+def _rebuild(x, y, r, n, skin, L, xref, yref, stats, kt):
+    """Rebuild the grain list in the arrays of ``L``, growing them as needed.
+
+    With tangential springs (``kt > 0``) each pair of the new list takes its
+    spring from the same pair in the old list (0 for a new pair).
+    """
+    scratch, cnt, pstart, pj, mstart, mlist, pfx, pfy, pta, ptb, ph = L
+    spring = kt > 0.0
+    if spring:
+        old_start = pstart.copy()
+        old_pj = pj[: pstart[n]].copy()
+        old_h = ph[: pstart[n]].copy()
     while True:
         total, worst = build_pairs(x, y, r, n, skin, scratch, cnt, pstart, pj, mstart, mlist)
         if total < 0:
@@ -438,21 +476,37 @@ def _rebuild(x, y, r, n, skin, L, xref, yref, stats):
             pfy = np.empty(size)
             pta = np.empty(size)
             ptb = np.empty(size)
+            ph = np.zeros(size)
             stats[2] += 1
             continue
         break
+    if spring:
+        for i in range(n):
+            for p in range(pstart[i], pstart[i + 1]):
+                j = pj[p]
+                h = 0.0
+                for q in range(old_start[i], old_start[i + 1]):
+                    if old_pj[q] == j:
+                        h = old_h[q]
+                        break
+                ph[p] = h
     for i in range(n):
         xref[i] = x[i]
         yref[i] = y[i]
     stats[0] += 1
-    return scratch, cnt, pstart, pj, mstart, mlist, pfx, pfy, pta, ptb
+    return scratch, cnt, pstart, pj, mstart, mlist, pfx, pfy, pta, ptb, ph
 
 
 @njit(**JIT)
-def _rebuild_projectile(x, y, r, n, ip, skin, Q, pref, stats):
+def _rebuild_projectile(x, y, r, n, ip, skin, Q, nq, pref, stats, kt):
+    """Rebuild the projectile's list (springs carried over by grain, ``kt > 0``)."""
     # twice the skin: the grains may each have moved up to skin/2 since their
     # own list was built, the projectile skin/2 since this one was
-    qj, qidx, qfx, qfy, qtb = Q
+    qj, qidx, qfx, qfy, qtb, qh = Q
+    spring = kt > 0.0
+    if spring:
+        old_qj = qj[:nq].copy()
+        old_h = qh[:nq].copy()
     nq = build_projectile_list(x, y, r, n, ip, 2.0 * skin, qj, qidx)
     if nq > qj.shape[0]:
         size = nq + nq // 2 + 8
@@ -460,41 +514,51 @@ def _rebuild_projectile(x, y, r, n, ip, skin, Q, pref, stats):
         qfx = np.empty(size)
         qfy = np.empty(size)
         qtb = np.empty(size)
+        qh = np.zeros(size)
         stats[2] += 1
         nq = build_projectile_list(x, y, r, n, ip, 2.0 * skin, qj, qidx)
+    if spring:
+        qh[:nq] = 0.0
+        for a in range(old_qj.size):
+            b = qidx[old_qj[a]]
+            if b >= 0:
+                qh[b] = old_h[a]
     pref[0] = x[ip]
     pref[1] = y[ip]
     stats[1] += 1
-    return nq, (qj, qidx, qfx, qfy, qtb)
+    return nq, (qj, qidx, qfx, qfy, qtb, qh)
 
 
 @njit(**JIT)
 def step_forces(x, y, vx, vy, w, r, m, inv_m, inv_i, n, ip, L, Q, nq, width, walls, g, drag,
-                k, gn, gs, mu, sym, fx, fy, tq, h, dt, xref, yref, lim2, pc, pc_row):
+                k, gn, gs, mu, sym, kt, dth, wh, fx, fy, tq, h, dt, xref, yref, lim2, pc,
+                pc_row):
     """Forces at the current state, then the grains' kick (and drift).
 
     The projectile is not moved here. Returns (grains over the skin,
     projectile contacts, grains' fx on the projectile, fy on it).
     """
-    scratch, cnt, pstart, pj, mstart, mlist, pfx, pfy, pta, ptb = L
-    qj, qidx, qfx, qfy, qtb = Q
-    pair_forces(x, y, vx, vy, w, r, m, n, pstart, pj, k, gn, gs, mu, sym, pfx, pfy, pta, ptb)
+    scratch, cnt, pstart, pj, mstart, mlist, pfx, pfy, pta, ptb, ph = L
+    qj, qidx, qfx, qfy, qtb, qh = Q
+    pair_forces(x, y, vx, vy, w, r, m, n, pstart, pj, k, gn, gs, mu, sym, kt, dth, ph,
+                pfx, pfy, pta, ptb)
     nc = 0
     fxg = 0.0
     fyg = 0.0
     if ip >= 0:
         nc, fxg, fyg = projectile_forces(x, y, vx, vy, w, r, m, ip, qj, nq, width, walls, g,
-                                         k, gn, gs, mu, sym, fx, fy, tq, qfx, qfy, qtb, pc,
-                                         pc_row)
+                                         k, gn, gs, mu, sym, kt, dth, qh, wh, fx, fy, tq,
+                                         qfx, qfy, qtb, pc, pc_row)
     over = sum_kick_drift(x, y, vx, vy, w, r, m, inv_m, inv_i, n, pstart, mstart, mlist,
                           pfx, pfy, pta, ptb, qidx, qfx, qfy, qtb, ip >= 0, width, walls, g,
-                          drag, k, gn, gs, mu, sym, fx, fy, tq, h, dt, xref, yref, lim2)
+                          drag, k, gn, gs, mu, sym, kt, dth, wh, fx, fy, tq, h, dt, xref,
+                          yref, lim2)
     return over, nc, fxg, fyg
 
 
 @njit(**JIT)
 def advance(x, y, vx, vy, w, fx, fy, tq, r, m, inv_m, inv_i, n, ip, L, Q, nq,
-            xref, yref, pref, width, walls, g, drag, k, gn, gs, mu, sym,
+            xref, yref, pref, width, walls, g, drag, k, gn, gs, mu, sym, kt, wh,
             dt, skin, n_steps, step0, rec_every, rec, pc_on, pc, pc_n, stats):
     """Advance ``n_steps`` steps of velocity Verlet from a synchronised state.
 
@@ -520,12 +584,12 @@ def advance(x, y, vx, vy, w, fx, fy, tq, r, m, inv_m, inv_i, n, ip, L, Q, nq,
                       n, lim2)
     for s in range(n_steps):
         if over > 0:
-            L = _rebuild(x, y, r, n, skin, L, xref, yref, stats)
+            L = _rebuild(x, y, r, n, skin, L, xref, yref, stats, kt)
         if ip >= 0:
             ddx = x[ip] - pref[0]
             ddy = y[ip] - pref[1]
             if ddx * ddx + ddy * ddy > lim2:
-                nq, Q = _rebuild_projectile(x, y, r, n, ip, skin, Q, pref, stats)
+                nq, Q = _rebuild_projectile(x, y, r, n, ip, skin, Q, nq, pref, stats, kt)
         last = s == n_steps - 1
         record = rec_every > 0 and (step0 + s + 1) % rec_every == 0
         pc_row = row if (record and pc_on) else -1
@@ -533,7 +597,8 @@ def advance(x, y, vx, vy, w, fx, fy, tq, r, m, inv_m, inv_i, n, ip, L, Q, nq,
         drift = 0.0 if last else dt
         over, nc, fxg, fyg = step_forces(
             x, y, vx, vy, w, r, m, inv_m, inv_i, n, ip, L, Q, nq, width, walls, g, drag,
-            k, gn, gs, mu, sym, fx, fy, tq, kick_h, drift, xref, yref, lim2, pc, pc_row)
+            k, gn, gs, mu, sym, kt, dt, wh, fx, fy, tq, kick_h, drift, xref, yref, lim2, pc,
+            pc_row)
         if ip >= 0:
             if record:
                 rec[row, 0] = x[ip]
@@ -576,13 +641,15 @@ def _store(out, c, a, b, f, x0, y0, dx, dy, overlap):
 
 @njit(**JIT)
 def contact_list(x, y, vx, vy, w, r, m, n, ip, pstart, pj, qj, nq, width, walls,
-                 k, gn, gs, mu, sym, out, fsum):
+                 k, gn, gs, mu, sym, kt, ph, qh, wh, out, fsum):
     """Every contact once: rows (i, j, fn, ft, cx, cy, overlap) into ``out``.
 
     ``j`` is a grain index, ``n`` for the projectile or a wall code. Adds
     each contact's ``|fn|`` to ``fsum`` of the grains involved. Returns the
     number of contacts (more than ``out.shape[0]``: call again with more).
+    Springs (``kt > 0``) are read, not advanced.
     """
+    spring = kt > 0.0
     c = 0
     for i in range(n):
         xi = x[i]
@@ -592,7 +659,9 @@ def contact_list(x, y, vx, vy, w, r, m, n, ip, pstart, pj, qj, nq, width, walls,
         wi = w[i]
         for p in range(pstart[i], pstart[i + 1]):
             j = pj[p]
-            touching, f, dx, dy = _body_pair(i, j, x, y, vx, vy, w, r, m, k, gn, gs, mu, sym)
+            xi_ = ph[p] if spring else 0.0
+            touching, f, dx, dy = _body_pair(i, j, x, y, vx, vy, w, r, m, k, gn, gs, mu, sym,
+                                             xi_, kt, 0.0)
             if not touching:
                 continue
             _store(out, c, i, j, f, xi, yi, dx, dy, ri + r[j] - np.sqrt(dx * dx + dy * dy))
@@ -600,16 +669,14 @@ def contact_list(x, y, vx, vy, w, r, m, n, ip, pstart, pj, qj, nq, width, walls,
             fsum[i] += abs(f[2])
             fsum[j] += abs(f[2])
         if walls:
-            for code in (WALL_LEFT, WALL_RIGHT, FLOOR):
-                if code == WALL_LEFT:
-                    dx, dy = -xi, 0.0
-                elif code == WALL_RIGHT:
-                    dx, dy = width - xi, 0.0
-                else:
-                    dx, dy = 0.0, -yi
+            for cw in range(3):
+                code = WALL_LEFT - cw
+                dx, dy = _wall_dist(code, xi, yi, width)
                 if dx * dx + dy * dy >= ri * ri:
                     continue
-                f = pair_force(dx, dy, vx[i], vy[i], wi, ri, 0.0, 0.0, mi, k, gn, gs, mu, sym)
+                xi_ = wh[i, cw] if spring else 0.0
+                f = pair_force(dx, dy, vx[i], vy[i], wi, ri, 0.0, 0.0, mi, k, gn, gs, mu, sym,
+                               xi_, kt, 0.0)
                 _store(out, c, i, code, f, xi, yi, dx, dy, ri - np.sqrt(dx * dx + dy * dy))
                 c += 1
                 fsum[i] += abs(f[2])
@@ -619,7 +686,9 @@ def contact_list(x, y, vx, vy, w, r, m, n, ip, pstart, pj, qj, nq, width, walls,
         rp = r[ip]
         for a in range(nq):
             j = qj[a]
-            touching, f, dx, dy = _body_pair(ip, j, x, y, vx, vy, w, r, m, k, gn, gs, mu, sym)
+            xi_ = qh[a] if spring else 0.0
+            touching, f, dx, dy = _body_pair(ip, j, x, y, vx, vy, w, r, m, k, gn, gs, mu, sym,
+                                             xi_, kt, 0.0)
             if not touching:
                 continue
             _store(out, c, j, ip, f, xp, yp, dx, dy, rp + r[j] - np.sqrt(dx * dx + dy * dy))

@@ -2,9 +2,11 @@
 
 The experiment prepared each bed by fluidizing it and slowly removing the
 air; the simulation places the grains loosely without overlap and lets them
-settle under gravity, with the model's own dissipation, until they are at
-rest. Prepared beds are cached by their parameters and seed, so the second
-run with the same bed starts at once.
+settle under gravity until they are at rest, with the run's contact law but
+(by default) the Cundall-Strack tangential spring, whose static friction
+holds the loose packing as the real cylinders' does
+(:class:`simulate.SettleConfig`). Prepared beds are cached by their
+parameters and seed, so the second run with the same bed starts at once.
 """
 
 from __future__ import annotations
@@ -16,7 +18,7 @@ import os
 import sys
 import time
 import warnings
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -32,7 +34,7 @@ class BedWarning(UserWarning):
 
 
 #: Bumped whenever the preparation changes, so cached beds are not reused.
-PREPARATION_VERSION = 2
+PREPARATION_VERSION = 3
 
 _ARRAYS = ("x_m", "y_m", "r_m", "m_kg")
 
@@ -51,7 +53,8 @@ class Bed:
         masses.
     config : BedConfig
     model : ContactModel
-        The contact law it was settled with.
+        The contact law it was settled with (the run's, with
+        ``SettleConfig.tangential``).
     seed : int
     info : dict
         ``surface_y_m``, ``surface_rough_m``, ``area_fraction``,
@@ -229,13 +232,16 @@ def settle(x, y, r, m, config: BedConfig, model: ContactModel, settle_cfg: Settl
            progress: bool = True):
     """Let grains settle under gravity until at rest; return the state and a log.
 
-    The bed is at rest when, over ``settle_cfg.hold_s`` of simulated time,
-    the RMS grain speed stays below ``settle_cfg.v_rest_m_s`` (see
-    :class:`SettleConfig` for why creep never stops entirely). Raises
-    :class:`InputError` if that does not happen within ``settle_cfg.max_s``.
+    The air drag ``settle_cfg.drag_per_s`` acts until the RMS grain speed
+    first falls below ``settle_cfg.v_rest_m_s``; the bed is at rest when,
+    from then on and without drag, the RMS speed stays below it for
+    ``settle_cfg.hold_s`` of simulated time (see :class:`SettleConfig`).
+    Raises :class:`InputError` if that does not happen within
+    ``settle_cfg.max_s``.
     """
     sim = Simulation(x, y, r, m, width_m=config.width_m, model=model, g_m_s2=config.g_m_s2,
-                     dt_s=settle_cfg.dt_s)
+                     dt_s=settle_cfg.dt_s, drag_per_s=settle_cfg.drag_per_s)
+    drag_off_s = 0.0 if settle_cfg.drag_per_s == 0 else None
     chunk = max(1, int(round(1e-3 / settle_cfg.dt_s)))  # check once per ms
     need = max(1, int(math.ceil(settle_cfg.hold_s / (chunk * settle_cfg.dt_s))))
     calm = 0
@@ -246,10 +252,16 @@ def settle(x, y, r, m, config: BedConfig, model: ContactModel, settle_cfg: Settl
         while sim.t_s < settle_cfg.max_s:
             sim.advance(chunk)
             vrms = float(np.sqrt(np.mean(sim.vx**2 + sim.vy**2)))
-            calm = calm + 1 if vrms < settle_cfg.v_rest_m_s else 0
             if bar is not None:
                 bar.update(chunk * settle_cfg.dt_s)
-                bar.set_postfix_str(f"rms speed {vrms * 1e3:.2f} mm/s")
+                bar.set_postfix_str(f"rms speed {vrms * 1e3:.2f} mm/s"
+                                    + ("" if drag_off_s is not None else ", air on"))
+            if drag_off_s is None:
+                if vrms < settle_cfg.v_rest_m_s:  # collapsed: the air is off from now
+                    sim.drag_per_s = 0.0
+                    drag_off_s = sim.t_s
+                continue
+            calm = calm + 1 if vrms < settle_cfg.v_rest_m_s else 0
             if calm >= need:
                 break
         else:
@@ -260,7 +272,7 @@ def settle(x, y, r, m, config: BedConfig, model: ContactModel, settle_cfg: Settl
     finally:
         if bar is not None:
             bar.close()
-    log = {"settle_time_s": sim.t_s, "rms_speed_m_s": vrms,
+    log = {"settle_time_s": sim.t_s, "drag_off_s": drag_off_s, "rms_speed_m_s": vrms,
            "max_speed_m_s": float(np.max(np.hypot(sim.vx, sim.vy))),
            "settle_wall_s": time.perf_counter() - t_wall, "settle": asdict(settle_cfg)}
     return sim.x.copy(), sim.y.copy(), log
@@ -317,9 +329,10 @@ def prepare_bed(config: BedConfig | None = None, *, model: ContactModel | None =
     config : BedConfig, optional
         The bed (default: the paper's).
     model : ContactModel, optional
-        Contact law used for settling (default: the paper's).
+        The runs' contact law (default: the paper's); the bed settles with
+        it, its tangential law replaced by ``settle_cfg.tangential``.
     settle_cfg : SettleConfig, optional
-        Settling step, rest criterion and limits.
+        Settling step, rest criterion, limits and tangential law.
     seed : int
         Seed of the placement.
     cache : bool
@@ -347,7 +360,10 @@ def prepare_bed(config: BedConfig | None = None, *, model: ContactModel | None =
     settle_cfg = settle_cfg or SettleConfig()
     seed = int(seed)
     folder = Path(cache_path) if cache_path is not None else cache_dir()
-    key = bed_key(config, model, settle_cfg, seed)
+    # keyed by the law it is settled with: runs that differ only in their
+    # tangential law share one bed
+    settle_model = replace(model, tangential=settle_cfg.tangential)
+    key = bed_key(config, settle_model, settle_cfg, seed)
     path = folder / f"bed-{key}.npz"
     if cache:
         for candidate in (path, *SHIPPED_BEDS):
@@ -360,17 +376,18 @@ def prepare_bed(config: BedConfig | None = None, *, model: ContactModel | None =
             if bed.info.get("key") == key:
                 return bed
     x, y, r, m = place_loose(config, seed=seed, gap=settle_cfg.lattice_gap)
-    x, y, log = settle(x, y, r, m, config, model, settle_cfg, progress=progress)
+    x, y, log = settle(x, y, r, m, config, settle_model, settle_cfg, progress=progress)
     info = {"key": key, **measure(x, y, r, config), **log}
-    bed = Bed(x_m=x, y_m=y, r_m=r, m_kg=m, config=config, model=model, seed=seed, info=info)
+    bed = Bed(x_m=x, y_m=y, r_m=r, m_kg=m, config=config, model=settle_model, seed=seed,
+              info=info)
     phi = info["area_fraction"]
     info["area_fraction_in_tolerance"] = bool(
         abs(phi - config.target_area_fraction) <= config.tolerance)
     if not info["area_fraction_in_tolerance"]:
         warnings.warn(
             f"the settled bed's bulk area fraction is {phi:.3f}, outside the target "
-            f"{config.target_area_fraction} +- {config.tolerance} (the model's friction is "
-            "purely viscous, so a bed settled under gravity packs densely; see "
+            f"{config.target_area_fraction} +- {config.tolerance} (settled with the "
+            f"{settle_model.tangential} tangential law at mu = {settle_model.mu:g}; see "
             "docs/simulation.md)", BedWarning, stacklevel=2)
     if cache:
         bed.save(path)

@@ -16,6 +16,7 @@ G_M_S2 = 9.81
 """Standard gravity used by the paper's reading of alpha (a = alpha v0 g), m/s^2."""
 
 DAMPING_MODES = ("heaviside", "symmetric")
+TANGENTIAL_MODES = ("viscous", "spring")
 
 
 def _positive(name: str, value, fix: str, *, allow_zero: bool = False) -> float:
@@ -49,6 +50,16 @@ class ContactModel:
         bodies approach; ``"symmetric"`` damps in both phases, as codes
         without the Heaviside factor do (LAMMPS ``gran/hooke``), for
         cross-checks.
+    tangential : {"viscous", "spring"}
+        ``"viscous"`` (the paper's Eq. 1) opposes the slip with
+        ``min(m_r gamma_s |v_s|, mu |F_n|)``: no static friction.
+        ``"spring"`` is the Cundall-Strack form the paper mentions as "more
+        realistic": a tangential spring ``kt`` on the slip accumulated
+        since the contact began, plus the same damping, capped by
+        ``mu |F_n|``; contacts stick until the cap is reached.
+    kt_ratio : float
+        Tangential stiffness over normal, ``kt / k``, for ``"spring"``
+        (default 2/7, the common choice for disks and spheres).
 
     Notes
     -----
@@ -65,6 +76,8 @@ class ContactModel:
     gamma_s_per_s: float = 8e3
     mu: float = 0.28
     damping: str = "heaviside"
+    tangential: str = "viscous"
+    kt_ratio: float = 2.0 / 7.0
 
     def __post_init__(self):
         _positive("k_N_per_m", self.k_N_per_m, "The paper uses k = 3.2e3 kg/s^2.")
@@ -77,24 +90,42 @@ class ContactModel:
             raise InputError(
                 f"`damping` must be one of {', '.join(DAMPING_MODES)}, got {self.damping!r}."
             )
+        if self.tangential not in TANGENTIAL_MODES:
+            raise InputError(
+                f"`tangential` must be one of {', '.join(TANGENTIAL_MODES)}, "
+                f"got {self.tangential!r}."
+            )
+        _positive("kt_ratio", self.kt_ratio, "The usual tangential stiffness is 2/7 of k.")
 
     @property
     def symmetric(self) -> bool:
         return self.damping == "symmetric"
 
+    @property
+    def kt_N_per_m(self) -> float:
+        """Tangential stiffness, kg/s^2; 0 for the paper's viscous law."""
+        return self.kt_ratio * self.k_N_per_m if self.tangential == "spring" else 0.0
+
     def stable_dt_s(self, m_min_kg: float) -> float:
         """Largest stable time step for the lightest body of mass ``m_min_kg``, s.
 
         The stiffest contact is between two of the lightest bodies (reduced
-        mass m/2); the explicit scheme is stable for ``omega0 dt < 2`` with
-        ``omega0 = sqrt(k / m_r)``, and the explicit damping term for
-        ``gamma dt < 2``.
+        mass m/2); the explicit scheme is stable for ``omega dt < 2`` and
+        ``rate dt < 2`` for every mode of the contact: the normal spring
+        ``omega0 = sqrt(k / m_r)``, the normal damping ``gamma_n``, and, in
+        the tangential direction, where spin makes the slip three times as
+        easy to change (``1/m_A + 1/m_B + r_A^2/I_A + r_B^2/I_B = 3/m_r`` for
+        disks), the damping ``3 gamma_s`` and the spring
+        ``sqrt(3 kt / m_r)``.
         """
-        omega0 = math.sqrt(self.k_N_per_m / (0.5 * m_min_kg))
-        limits = [2.0 / omega0]
-        for gamma in (self.gamma_n_per_s, self.gamma_s_per_s):
-            if gamma > 0:
-                limits.append(2.0 / gamma)
+        m_r = 0.5 * m_min_kg
+        limits = [2.0 / math.sqrt(self.k_N_per_m / m_r)]
+        if self.gamma_n_per_s > 0:
+            limits.append(2.0 / self.gamma_n_per_s)
+        if self.gamma_s_per_s > 0:
+            limits.append(2.0 / (3.0 * self.gamma_s_per_s))
+        if self.kt_N_per_m > 0:
+            limits.append(2.0 / math.sqrt(3.0 * self.kt_N_per_m / m_r))
         return min(limits)
 
     def contact_time_s(self, m_r_kg: float) -> float:
@@ -206,15 +237,32 @@ class SettleConfig:
     lattice_gap : float
         Loose placement: grains sit on a triangular lattice of pitch
         ``(1 + lattice_gap) * d_large`` with random jitter.
+    drag_per_s : float
+        The fluidizing air: a drag ``-m drag v`` on every grain while the
+        placed bed collapses (terminal speed ``g / drag``, 0.2 m/s at the
+        default 50 1/s), switched off once the RMS grain speed first falls
+        below ``v_rest_m_s``; the rest criterion is then met without it.
+        0: none.
+    tangential : {"spring", "viscous"}
+        Tangential law while settling (the rest of the model is the run's).
+        ``"spring"`` (default): the Cundall-Strack form, with static
+        friction at the paper's mu, as the experiment's bed is held by the
+        static friction of real cylinders. ``"viscous"``: the paper's Eq. 1
+        throughout, which packs to about 0.84 (see Notes).
 
     Notes
     -----
     The paper's force law has no tangential spring, so no static friction:
-    a packing under gravity creeps at speeds of order ``F_t / (m_r gamma_s)``,
-    about a millimetre per second, and keeps compacting slowly. "At rest"
-    therefore means creep three orders of magnitude below the impact speeds
-    (1-4 m/s): an RMS speed under 5 mm/s, held for 20 ms. The kinetic energy
-    left in the bed is then below 1e-5 of the projectile's at 2.38 m/s.
+    a contact under tangential load slips at ``F_t / (m_r gamma_s)``, and a
+    packing settled with that law under gravity creeps towards the densest
+    frictionless packing (about 0.84 for this mixture), short of the
+    experiment's 0.81. Settling with the spring form holds the loose packing,
+    and the drag makes the collapse gentle, as the slowly reduced air flow
+    does; docs/simulation.md has the area fractions each choice gives.
+    "At rest" means an RMS grain speed under 5 mm/s, held for 20 ms: three
+    orders of magnitude below the impact speeds (1-4 m/s), kinetic energy
+    below 1e-5 of the projectile's at 2.38 m/s (with the viscous law creep
+    never stops entirely, so a stricter criterion would never be met).
     """
 
     dt_s: float = 5e-6
@@ -222,10 +270,19 @@ class SettleConfig:
     hold_s: float = 0.02
     max_s: float = 5.0
     lattice_gap: float = 0.05
+    drag_per_s: float = 50.0
+    tangential: str = "spring"
 
     def __post_init__(self):
         for name in ("dt_s", "v_rest_m_s", "hold_s", "max_s", "lattice_gap"):
             _positive(name, getattr(self, name), "See simulate.SettleConfig.")
+        _positive("drag_per_s", self.drag_per_s, "Use 0 for no air drag while settling.",
+                  allow_zero=True)
+        if self.tangential not in TANGENTIAL_MODES:
+            raise InputError(
+                f"`tangential` must be one of {', '.join(TANGENTIAL_MODES)}, "
+                f"got {self.tangential!r}."
+            )
 
 
 @dataclass(frozen=True)

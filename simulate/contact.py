@@ -18,6 +18,12 @@ that the numba kernels (:mod:`simulate._kernels`) compile the very same
 functions: the law exists once. The
 pair kernel (:func:`pair_force`) builds on them, and the neighbour-list driver
 (:class:`simulate.Simulation`) applies the kernel over all contacts.
+
+The paper also ran "a more realistic form for F_s" (its ref. [Cu79],
+Cundall and Strack 1979), a tangential spring that gives true static
+friction; :func:`tangential_spring_force` is that form
+(``ContactModel(tangential="spring")``), used by default only to prepare
+beds (see :class:`simulate.SettleConfig`).
 """
 
 from __future__ import annotations
@@ -81,7 +87,50 @@ def tangential_force(vt, fn, m_r, gamma_s, mu):
 
 
 @register_jitable
-def pair_force(dx, dy, dvx, dvy, wa, ra, wb, rb, m_r, k, gamma_n, gamma_s, mu, symmetric):
+def tangential_spring_force(xi, vt, fn, m_r, kt, gamma_s, mu):
+    """Cundall-Strack tangential force of one contact, and its updated spring, N and m.
+
+    Parameters
+    ----------
+    xi : float
+        Tangential spring: the slip of A's surface relative to B's
+        accumulated since the contact began (signed, along ``t_hat``), this
+        step's slip included, m.
+    vt : float
+        Tangential slip speed, m/s (signed).
+    fn : float
+        Normal force of the contact, N.
+    m_r, kt, gamma_s, mu : float
+        Reduced mass (kg), tangential stiffness (kg/s^2), tangential
+        damping (1/s), friction coefficient.
+
+    Returns
+    -------
+    ft : float
+        ``-(kt xi + m_r gamma_s vt)``, capped in magnitude by ``mu |fn|``.
+    xi : float
+        The spring after the step: unchanged while the contact sticks; while
+        it slides, shortened so that the spring and the damping together give
+        the Coulomb force exactly (the form LAMMPS' ``linear_history`` uses).
+
+    Notes
+    -----
+    In two dimensions the tangent of a contact is the left normal of its
+    normal, so the spring is one signed number and needs no rotation as
+    the contact rolls round.
+    """
+    damp = m_r * gamma_s * vt
+    ft = -(kt * xi + damp)
+    cap = mu * abs(fn)
+    if abs(ft) > cap:
+        ft = math.copysign(cap, ft)
+        xi = -(ft + damp) / kt
+    return ft, xi
+
+
+@register_jitable
+def pair_force(dx, dy, dvx, dvy, wa, ra, wb, rb, m_r, k, gamma_n, gamma_s, mu, symmetric,
+               xi=0.0, kt=0.0, dt=0.0):
     """Force of body B on body A for one pair of disks (or a disk and a wall).
 
     Parameters
@@ -98,6 +147,12 @@ def pair_force(dx, dy, dvx, dvy, wa, ra, wb, rb, m_r, k, gamma_n, gamma_s, mu, s
         Reduced mass, kg (a wall: A's mass).
     k, gamma_n, gamma_s, mu, symmetric
         The contact model (:class:`simulate.ContactModel`).
+    xi, kt, dt : float, optional
+        Only for the tangential spring (``kt > 0``): the spring before this
+        step (m), the tangential stiffness (kg/s^2) and the time over which
+        the slip ``vt dt`` is added to it (s; 0 to evaluate without
+        advancing). With ``kt = 0`` (default) the tangential force is the
+        paper's viscous one.
 
     Returns
     -------
@@ -109,6 +164,9 @@ def pair_force(dx, dy, dvx, dvy, wa, ra, wb, rb, m_r, k, gamma_n, gamma_s, mu, s
         Tangential force on A along ``t_hat = (-n_y, n_x)``, N.
     la, lb : float
         Lever arms, m: the torque on A is ``la ft``, on B ``lb ft``.
+    xi : float
+        The tangential spring after the step, m (0 without a spring, and
+        when the bodies are apart: a contact that opens forgets it).
 
     Notes
     -----
@@ -123,7 +181,7 @@ def pair_force(dx, dy, dvx, dvy, wa, ra, wb, rb, m_r, k, gamma_n, gamma_s, mu, s
     d2 = dx * dx + dy * dy
     rs = ra + rb
     if d2 >= rs * rs or d2 == 0.0:
-        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     d = math.sqrt(d2)
     inv_d = 1.0 / d
     nx = dx * inv_d
@@ -134,10 +192,14 @@ def pair_force(dx, dy, dvx, dvy, wa, ra, wb, rb, m_r, k, gamma_n, gamma_s, mu, s
     vn = dvx * nx + dvy * ny
     vt = (dvy * nx - dvx * ny) + (wa * la + wb * lb)  # grouped: exact under A <-> B
     fn = normal_force(delta, vn, m_r, k, gamma_n, symmetric)
-    ft = tangential_force(vt, fn, m_r, gamma_s, mu)
+    if kt > 0.0:
+        ft, xi = tangential_spring_force(xi + vt * dt, vt, fn, m_r, kt, gamma_s, mu)
+    else:
+        ft = tangential_force(vt, fn, m_r, gamma_s, mu)
+        xi = 0.0
     fx = -fn * nx - ft * ny
     fy = -fn * ny + ft * nx
-    return fx, fy, fn, ft, la, lb
+    return fx, fy, fn, ft, la, lb, xi
 
 def binary_collision(v, m_r, k, gamma_n, symmetric=False):
     """Restitution coefficient and contact time of a head-on collision.

@@ -187,7 +187,8 @@ def _projectile_start(bed: Bed, preset: Preset, drop: DropConfig):
 def run_drop(v0_m_s: float, *, out=None, preset: str | Preset = "paper", duration_s: float = 0.3,
              dt_s: float = 1e-6, seed: int = 0, snapshot_times_s=(),
              contact_windows_s=((0.100, 0.108),), record_interval_s: float = 1e-5,
-             damping: str | None = None, bed: Bed | str | os.PathLike | None = None,
+             damping: str | None = None, tangential: str | None = None,
+             bed: Bed | str | os.PathLike | None = None,
              frame_interval_s: float = 0.0, progress: bool = True, cache: bool = True) -> Run:
     """Drop the projectile into a prepared bed and record the run.
 
@@ -207,6 +208,10 @@ def run_drop(v0_m_s: float, *, out=None, preset: str | Preset = "paper", duratio
         Seed of the bed preparation.
     damping : {"heaviside", "symmetric"}, optional
         Override the preset's damping mode.
+    tangential : {"viscous", "spring"}, optional
+        Override the preset's tangential law for the run: ``"spring"`` is
+        the Cundall-Strack form the paper reports "not significantly
+        different" (the bed is the same either way).
     bed : Bed or path, optional
         A prepared bed to use instead of preparing (or loading from the
         cache) the preset's.
@@ -239,6 +244,8 @@ def run_drop(v0_m_s: float, *, out=None, preset: str | Preset = "paper", duratio
         raise InputError(f"`preset` must be a preset name or simulate.Preset, got {preset!r}.")
     if damping is not None:
         pre = replace(pre, model=replace(pre.model, damping=damping))
+    if tangential is not None:
+        pre = replace(pre, model=replace(pre.model, tangential=tangential))
     m_min = min(pre.bed.m_small_kg if pre.bed.n_small else np.inf,
                 pre.bed.m_large_kg if pre.bed.n_large else np.inf)
     check_dt(dt_s, pre.model, m_min)

@@ -140,15 +140,18 @@ class Simulation:
         self._pref = np.empty(2)
         ng = self.n_grains
         cap = 3 * ng + 8
-        # grain lists: scratch, cnt, pstart, pj, mstart, mlist, pfx, pfy, pta, ptb
+        # grain lists: scratch, cnt, pstart, pj, mstart, mlist, pfx, pfy, pta, ptb, and
+        # the tangential springs ph (read only with ContactModel(tangential="spring"))
         self._L = (np.empty((ng, 8), np.int64), np.zeros(ng, np.int64),
                    np.zeros(ng + 1, np.int64), np.empty(cap, np.int64),
                    np.zeros(ng + 1, np.int64), np.empty(cap, np.int64),
-                   np.empty(cap), np.empty(cap), np.empty(cap), np.empty(cap))
-        # projectile list: qj, qidx, qfx, qfy, qtb
+                   np.empty(cap), np.empty(cap), np.empty(cap), np.empty(cap), np.zeros(cap))
+        # projectile list: qj, qidx, qfx, qfy, qtb, springs qh
         self._Q = (np.empty(64, np.int64), np.full(max(ng, 1), -1, np.int64),
-                   np.empty(64), np.empty(64), np.empty(64))
+                   np.empty(64), np.empty(64), np.empty(64), np.zeros(64))
         self._nq = 0
+        # springs of the contacts with the left wall, right wall and floor, per body
+        self._wh = np.zeros((n, 3))
         self._rebuild()
         self._forces()
 
@@ -166,25 +169,27 @@ class Simulation:
     def _params(self):
         md = self.model
         return (self.width_m, self.walls, self.g_m_s2, self.drag_per_s, md.k_N_per_m,
-                md.gamma_n_per_s, md.gamma_s_per_s, md.mu, md.symmetric)
+                md.gamma_n_per_s, md.gamma_s_per_s, md.mu, md.symmetric, md.kt_N_per_m)
 
     def _rebuild(self):
         n = self.n_grains
+        kt = self.model.kt_N_per_m
         self._L = K._rebuild(self.x, self.y, self.r, n, self.skin_m, self._L, self._xref,
-                             self._yref, self.stats)
+                             self._yref, self.stats, kt)
         if self.ip >= 0:
             self._nq, self._Q = K._rebuild_projectile(self.x, self.y, self.r, n, self.ip,
-                                                      self.skin_m, self._Q, self._pref,
-                                                      self.stats)
+                                                      self.skin_m, self._Q, self._nq,
+                                                      self._pref, self.stats, kt)
 
     def _forces(self):
-        """Forces of the current state into fx, fy, tq (no motion)."""
-        width, walls, g, drag, k, gn, gs, mu, sym = self._params()
+        """Forces of the current state into fx, fy, tq (no motion, springs kept)."""
+        width, walls, g, drag, k, gn, gs, mu, sym, kt = self._params()
         pc = np.empty((1, 1, 7))
         return K.step_forces(self.x, self.y, self.vx, self.vy, self.omega, self.r, self.m,
                              self.inv_m, self.inv_i, self.n_grains, self.ip, self._L, self._Q,
-                             self._nq, width, walls, g, drag, k, gn, gs, mu, sym, self.fx,
-                             self.fy, self.tq, 0.0, 0.0, self._xref, self._yref, 1.0, pc, -1)
+                             self._nq, width, walls, g, drag, k, gn, gs, mu, sym, kt, 0.0,
+                             self._wh, self.fx, self.fy, self.tq, 0.0, 0.0, self._xref,
+                             self._yref, 1.0, pc, -1)
 
     # -------------------------------------------------------------- advancing
     def advance(self, n_steps: int, *, record_every: int = 0, record_contacts: bool = False,
@@ -227,14 +232,15 @@ class Simulation:
         pc_cap = self._max_projectile_contacts() if pc_on else 1
         pc = np.zeros((n_rec if pc_on else 1, pc_cap, 7))
         pc_n = np.zeros(n_rec, np.int64)
-        width, walls, g, drag, k, gn, gs, mu, sym = self._params()
+        width, walls, g, drag, k, gn, gs, mu, sym, kt = self._params()
         if n_steps:
             with _threads_for(self.n):
                 self._L, self._Q, self._nq = K.advance(
                     self.x, self.y, self.vx, self.vy, self.omega, self.fx, self.fy, self.tq,
                     self.r, self.m, self.inv_m, self.inv_i, self.n_grains, self.ip,
                     self._L, self._Q, self._nq, self._xref, self._yref,
-                    self._pref, width, walls, g, drag, k, gn, gs, mu, sym, self.dt_s,
+                    self._pref, width, walls, g, drag, k, gn, gs, mu, sym, kt, self._wh,
+                    self.dt_s,
                     self.skin_m, n_steps, s0 + offset, record_every, rec, pc_on, pc, pc_n,
                     self.stats)
             self.step += n_steps
@@ -265,25 +271,45 @@ class Simulation:
         fsum : ndarray, shape (n_grains,)
             Per grain, the sum of |normal force| of its contacts, N.
         """
-        width, walls, g, drag, k, gn, gs, mu, sym = self._params()
+        width, walls, g, drag, k, gn, gs, mu, sym, kt = self._params()
         cap = 4 * self.n + 16
         while True:
             out = np.empty((cap, 7))
             fsum = np.zeros(self.n_grains)
             c = K.contact_list(self.x, self.y, self.vx, self.vy, self.omega, self.r, self.m,
                                self.n_grains, self.ip, self._L[2], self._L[3], self._Q[0],
-                               self._nq, width, walls, k, gn, gs, mu, sym, out, fsum)
+                               self._nq, width, walls, k, gn, gs, mu, sym, kt,
+                               self._L[10], self._Q[5], self._wh, out, fsum)
             if c <= cap:
                 return out[:c], fsum
             cap = c
 
+    def springs(self) -> np.ndarray:
+        """Every tangential spring now stretched, m (empty for the viscous law).
+
+        A contact's spring is zero once it has opened, so this holds the
+        contacts that have stuck since they formed: grain pairs, projectile
+        and walls, in no particular order.
+        """
+        if self.model.kt_N_per_m == 0:
+            return np.empty(0)
+        h = np.concatenate([self._L[10][: self._L[2][self.n_grains]],
+                            self._Q[5][: self._nq], self._wh.ravel()])
+        return h[h != 0]
+
     def energy(self) -> dict:
-        """Kinetic (translation, rotation), elastic (k delta^2 / 2) and potential energy, J."""
+        """Kinetic (translation, rotation), elastic and potential energy, J.
+
+        ``elastic`` is ``k delta^2 / 2`` over the contacts, plus
+        ``kt xi^2 / 2`` over the tangential springs when there are any.
+        """
         contacts, _ = self.contacts()
+        xi = self.springs()
         return {
             "kinetic": float(0.5 * np.sum(self.m * (self.vx**2 + self.vy**2))),
             "rotational": float(0.25 * np.sum(self.m * self.r**2 * self.omega**2)),
-            "elastic": float(0.5 * self.model.k_N_per_m * np.sum(contacts[:, 6] ** 2)),
+            "elastic": float(0.5 * self.model.k_N_per_m * np.sum(contacts[:, 6] ** 2)
+                             + 0.5 * self.model.kt_N_per_m * np.sum(xi**2)),
             "potential": float(self.g_m_s2 * np.sum(self.m * self.y)),
         }
 

@@ -54,6 +54,10 @@ class Case:
     record_every: int = 1
     record_ids: tuple = field(default=(0,))
     projectile: bool = False
+    #: "viscous" (the paper; LAMMPS linear_nohistory) or "spring" (Cundall-Strack;
+    #: LAMMPS linear_history with kt = kt_ratio * k)
+    tangential: str = "viscous"
+    kt_ratio: float = 2.0 / 7.0
 
     def lammps_params(self) -> dict:
         d = asdict(self)
@@ -170,7 +174,8 @@ def run_ours(state: dict, case: Case, *, damping: str = "symmetric") -> dict:
 
     s = _state(state)
     model = ContactModel(k_N_per_m=case.k, gamma_n_per_s=case.gamma_n,
-                         gamma_s_per_s=case.gamma_s, mu=case.mu, damping=damping)
+                         gamma_s_per_s=case.gamma_s, mu=case.mu, damping=damping,
+                         tangential=case.tangential, kt_ratio=case.kt_ratio)
     sim = Simulation(s["x"], s["y"], s["r"], s["m"], vx=s["vx"], vy=s["vy"], omega=s["omega"],
                      width_m=case.width, model=model, g_m_s2=case.g, dt_s=case.dt,
                      skin_m=case.skin, walls=case.walls, projectile=case.projectile)

@@ -103,8 +103,12 @@ def run_case(case_path, out_path):
         p = json.loads(str(z["params"]))
     n = s["x"].size
     rmax = float(s["r"].max())
-    model = (f"hooke {p['k']!r} {p['gamma_n']!r} damping mass_velocity "
-             f"tangential linear_nohistory {p['x_gamma_t']!r} {p['mu']!r}")
+    if p.get("tangential", "viscous") == "spring":
+        tangential = (f"linear_history {p['kt_ratio'] * p['k']!r} {p['x_gamma_t']!r} "
+                      f"{p['mu']!r}")
+    else:
+        tangential = f"linear_nohistory {p['x_gamma_t']!r} {p['mu']!r}"
+    model = f"hooke {p['k']!r} {p['gamma_n']!r} damping mass_velocity tangential {tangential}"
     m = 4 * rmax + p["skin"]
     box = (min(float((s["x"] - s["r"]).min()), 0.0) - m,
            max(float((s["x"] + s["r"]).max()), p["width"] if p["walls"] else -1e300) + m,

@@ -32,11 +32,24 @@ def test_tracker_recovers_the_simulated_path(film):
     err = np.hypot(d["x_px"].to_numpy()[ok] - tx[f], d["y_px"].to_numpy()[ok] - ty[f])
     assert ok.mean() >= 0.99  # every frame with the disk in view is tracked
     assert np.sqrt(np.mean(err**2)) < 0.3  # sub-pixel, against the simulation's own path
-    # t = 0 differs by definition: first contact with the highest grain (simulation)
-    # against the bottom crossing the mean surface line (tracking), a few frames later
-    # on a rough bed; the impact speed agrees to a few percent
-    assert 0 <= res.trajectory.meta["impact_frame"] - truth["impact_frame"] < 5
-    assert res.trajectory.meta["v0_m_s"] == pytest.approx(truth["v0_m_s"], rel=0.05)
+    # t = 0 differs by definition: first contact with the highest grain under the
+    # projectile (simulation) against the free fall reaching the mean surface line
+    # (tracking), later on a rough bed. Held to the tracker's definition: the true free
+    # fall (the frames before first contact, an exact parabola), carried on to the
+    # surface line the tracker found, gives the impact frame and speed it must report.
+    meta = res.trajectory.meta
+    k0 = truth["impact_frame"]
+    frames = np.arange(k0 + 1)
+    radius_px = truth["diameter_m"] / 2 * truth["px_per_cm"] * 100
+    c2, c1, c0 = np.polyfit(frames - k0, ty[: k0 + 1] + radius_px, 2)
+    x = (-c1 + np.sqrt(c1**2 - 4 * c2 * (c0 - meta["surface_y_px"]))) / (2 * c2)
+    v_true = (c1 + 2 * c2 * x) * truth["fps"] / (truth["px_per_cm"] * 100)
+    assert x > 0  # the surface line lies below the first contact
+    assert abs(meta["impact_frame"] - (k0 + x)) < 0.5 + 3 * meta["impact_frame_err"]
+    assert meta["v0_m_s"] == pytest.approx(v_true, abs=3 * meta["v0_err_m_s"] + 0.01 * v_true)
+    # and the speed at first contact is the simulation's v0
+    assert c1 * truth["fps"] / (truth["px_per_cm"] * 100) == pytest.approx(truth["v0_m_s"],
+                                                                        rel=1e-3)
 
 
 def test_footage_needs_recorded_frames(tmp_path, capsys):

@@ -6,7 +6,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from simulate import Bed, BedConfig, Simulation, get_preset, prepare_bed
+from simulate import Bed, BedConfig, ContactModel, SettleConfig, Simulation, get_preset, prepare_bed
 from simulate.bed import BedWarning, measure, place_loose
 from simulate.bench import SAMPLE_BED
 
@@ -55,12 +55,23 @@ def test_shipped_paper_bed_is_at_rest():
     # the shipped bed is the preset's: prepare_bed finds it instead of settling again
     pre = get_preset("paper")
     assert prepare_bed(pre.bed, model=pre.model, settle_cfg=pre.settle).info == bed.info
-    # at rest: started from the stored positions with zero velocity, the bed stays put
-    sim = Simulation(bed.x_m, bed.y_m, bed.r_m, bed.m_kg, width_m=cfg.width_m, dt_s=5e-6)
-    sim.advance(400)  # 2 ms
-    rms = np.sqrt(np.mean(sim.vx**2 + sim.vy**2))
-    assert rms < get_preset("paper").settle.v_rest_m_s
-    assert np.max(np.hypot(sim.x - bed.x_m, sim.y - bed.y_m)) < 1e-4
+    # at rest: started from the stored positions with zero velocity, under the law it
+    # settled with, the bed stays put
+    def after_2ms(model):
+        sim = Simulation(bed.x_m, bed.y_m, bed.r_m, bed.m_kg, width_m=cfg.width_m, dt_s=5e-6,
+                         model=model)
+        sim.advance(400)
+        rms = np.sqrt(np.mean(sim.vx**2 + sim.vy**2))
+        return rms, np.max(np.hypot(sim.x - bed.x_m, sim.y - bed.y_m))
+
+    rms, moved = after_2ms(bed.model)
+    assert rms < pre.settle.v_rest_m_s and moved < 1e-4
+    # Under the paper's viscous law nothing holds the tangential loads: the bed starts to
+    # creep at once (1.3 cm/s RMS, at most 0.14 mm in 2 ms; it compacts by 0.014 over a
+    # 0.25 s run, docs/simulation.md), two orders of magnitude below the impact speeds.
+    rms_paper, moved_paper = after_2ms(pre.model)
+    assert rms_paper > 2 * rms  # the creep is real, and measured, not hidden
+    assert rms_paper < 0.03 and moved_paper < 5e-4
 
 
 def test_bed_roundtrip_is_pickle_free(tmp_path):
@@ -74,10 +85,30 @@ def test_bed_roundtrip_is_pickle_free(tmp_path):
     assert np.array_equal(back.y_m, y) and back.config == pre.bed
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "the paper's force law has no static friction: a bed settled under gravity creeps to a "
-    "bulk area fraction of 0.84, not the experiment's 0.81 +- 0.02 (docs/simulation.md)"))
 def test_paper_bed_has_the_experiments_area_fraction():
     bed = Bed.load(SAMPLE_BED)
     phi = measure(bed.x_m, bed.y_m, bed.r_m, bed.config)["area_fraction"]
     assert abs(phi - 0.81) <= 0.02
+    assert bed.info["area_fraction_in_tolerance"]
+    # settled with the paper's constants, static friction at the paper's mu
+    assert bed.model == ContactModel(tangential="spring")
+
+
+def test_static_friction_holds_a_looser_bed_than_the_viscous_law():
+    # The same 2000-grain placement settled three ways. The paper's viscous tangential
+    # law has no static friction: the bed creeps towards the densest frictionless
+    # packing. A tangential spring at the same mu holds a looser one, and a gentle
+    # collapse (the fluidizing air) looser still, within the experiment's 0.81 +- 0.02.
+    pre = get_preset("small")
+    phi = {}
+    for name, cfg in {"viscous": SettleConfig(tangential="viscous", drag_per_s=0.0),
+                      "spring": SettleConfig(drag_per_s=0.0),
+                      "spring+air": SettleConfig()}.items():
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", BedWarning)
+            bed = prepare_bed(pre.bed, model=pre.model, settle_cfg=cfg, cache=False,
+                              progress=False)
+        phi[name] = bed.info["area_fraction"]
+    assert phi["viscous"] > 0.83  # outside the experiment's range
+    assert phi["spring"] < phi["viscous"] - 0.003
+    assert abs(phi["spring+air"] - 0.81) <= 0.02 and phi["spring+air"] < phi["spring"]

@@ -73,7 +73,15 @@ def test_analytic_collision_heaviside_limits():
 
 
 def test_stable_dt_names_the_limit():
+    m_r = 0.049e-3 / 2  # two of the lightest grains
+    # the paper's constants: the tangential damping is the tightest, as spin makes the
+    # slip three times as easy to change (rate 3 gamma_s); then the normal spring
     model = ContactModel()
-    limit = model.stable_dt_s(0.049e-3)
-    assert limit == pytest.approx(2 / math.sqrt(3.2e3 / (0.049e-3 / 2)))
-    assert 1e-6 < limit
+    assert model.stable_dt_s(0.049e-3) == pytest.approx(2 / (3 * 8e3))
+    assert 1e-6 < model.stable_dt_s(0.049e-3)
+    soft = ContactModel(gamma_n_per_s=0.0, gamma_s_per_s=0.0)
+    assert soft.stable_dt_s(0.049e-3) == pytest.approx(2 / math.sqrt(3.2e3 / m_r))
+    # a tangential spring stiffer than the normal one sets its own limit, sqrt(3 kt / m_r)
+    stiff = ContactModel(gamma_n_per_s=0.0, gamma_s_per_s=0.0, tangential="spring",
+                         kt_ratio=2.0)
+    assert stiff.stable_dt_s(0.049e-3) == pytest.approx(2 / math.sqrt(3 * 6.4e3 / m_r))
