@@ -18,7 +18,7 @@ import importlib
 _EXPORTS = {
     # reading inputs
     "Run": "compare._runs", "read_run": "compare._runs", "load_inputs": "compare._runs",
-    "read_snapshot": "compare._runs",
+    "read_snapshot": "compare._runs", "on_surface_clock": "compare._runs",
     "FitResult": "compare._result",
     # regimes and fits
     "Regimes": "compare.regimes", "find_regimes": "compare.regimes",

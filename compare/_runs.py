@@ -8,13 +8,14 @@ Everything read is checked, and bad input raises
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from compare.schema import Trajectory, read_trajectory
+from compare.schema import Trajectory, read_trajectory, surface_crossing_s
 from granimpact.errors import InputError
 
 SNAPSHOT_KEYS = (
@@ -49,6 +50,15 @@ class Run:
         trajectory without a run folder.
     contacts_path : Path or None
         ``projectile_contacts.csv`` when the run wrote one.
+    t_shift_s : float or None
+        The time on the producer's own clock that :mod:`compare` calls
+        ``t = 0``: where the projectile's bottom first reaches the mean bed
+        surface (``y_m = 0``). Every time of the run (trajectory, snapshots,
+        contacts) has had it subtracted. ``None`` until :func:`on_surface_clock`
+        has put the run on that clock (the readers here always do); 0 when
+        the crossing is not in the record.
+    clock_reason : str
+        Why the run keeps its own ``t = 0`` ("" when it is on the common clock).
     """
 
     name: str
@@ -56,6 +66,8 @@ class Run:
     path: Path
     snapshots: tuple = field(default_factory=tuple)
     contacts_path: Path | None = None
+    t_shift_s: float | None = None
+    clock_reason: str = ""
 
     @property
     def source(self) -> str:
@@ -73,22 +85,42 @@ class Run:
     def is_run_folder(self) -> bool:
         return self.path.is_dir()
 
+    def snapshot_index(self, t_s: float, *, tol_s: float = 2e-3) -> int | None:
+        """Index in :attr:`snapshots` of the snapshot for time ``t_s``, or None.
+
+        The closest one within ``tol_s`` of ``t_s`` on the common clock; else
+        the one the producer took within ``tol_s`` of ``t_s`` on its own clock
+        (a run simulated with snapshots at the paper's times keeps them, each
+        labelled with its time on the common clock).
+        """
+        if not self.snapshots:
+            return None
+        times = np.array([s[0] for s in self.snapshots])
+        for cand in (times, times + (self.t_shift_s or 0.0)):
+            k = int(np.argmin(np.abs(cand - t_s)))
+            if abs(cand[k] - t_s) <= tol_s:
+                return k
+        return None
+
     def snapshot_near(self, t_s: float, *, tol_s: float = 2e-3) -> dict:
-        """The snapshot closest to ``t_s``; :class:`InputError` if none lies within ``tol_s``."""
+        """The snapshot for ``t_s`` (:meth:`snapshot_index`), its ``t_s`` on the common clock;
+        :class:`InputError` if there is none."""
         if not self.snapshots:
             raise InputError(
                 f"{self.path}: this run has no snapshots, so force distributions cannot be "
                 "computed; simulate it again with snapshot times (snapshot_times_s)."
             )
-        times = np.array([s[0] for s in self.snapshots])
-        k = int(np.argmin(np.abs(times - t_s)))
-        if abs(times[k] - t_s) > tol_s:
-            have = ", ".join(f"{x:.4g}" for x in times)
+        k = self.snapshot_index(t_s, tol_s=tol_s)
+        if k is None:
+            have = ", ".join(f"{x:.4g}" for x, _ in self.snapshots)
             raise InputError(
                 f"{self.path}: no snapshot within {tol_s:g} s of t = {t_s:g} s (it has "
-                f"t_s = {have}); ask for one of those times or simulate with this one."
+                f"t_s = {have}, t = 0 at the mean-surface crossing); ask for one of those "
+                "times or simulate with this one."
             )
-        return read_snapshot(self.snapshots[k][1])
+        snap = read_snapshot(self.snapshots[k][1])
+        snap["t_s"] = float(self.snapshots[k][0])
+        return snap
 
     def contacts(self) -> pd.DataFrame:
         """The table ``projectile_contacts.csv``; :class:`InputError` if the run has none."""
@@ -97,7 +129,37 @@ class Run:
                 f"{self.path}: this run wrote no projectile_contacts.csv; simulate it with "
                 "contact windows to get the per-grain forces on the projectile."
             )
-        return read_projectile_contacts(self.contacts_path)
+        table = read_projectile_contacts(self.contacts_path)
+        table["t_s"] = table["t_s"] - (self.t_shift_s or 0.0)
+        return table
+
+
+def on_surface_clock(run: Run) -> Run:
+    """The run with every time on the common clock: ``t = 0`` where ``y_m`` first reaches 0.
+
+    Tracking puts ``t = 0`` where the projectile's bottom crosses the mean bed
+    surface; the simulator at its first contact with a grain, which on a rough
+    bed is 1-3 ms earlier. Shifting each run by its own crossing time
+    (:func:`compare.schema.surface_crossing_s`) makes the regime windows
+    (0.02, 0.15 s), the figures' overlays and the P(F) times mean the same
+    physical moments for both. The files are not changed; the shift is
+    :attr:`Run.t_shift_s` (``t_shift_s`` in ``runs.csv`` and ``summary.json``).
+    A run whose record never reaches the surface keeps its own clock, with the
+    reason in :attr:`Run.clock_reason`. A run already on the clock is returned as is.
+    """
+    if run.t_shift_s is not None:
+        return run
+    shift, why = surface_crossing_s(run.trajectory.data)
+    if not np.isfinite(shift):
+        return dataclasses.replace(run, t_shift_s=0.0,
+                                   clock_reason=f"{why}; its own t = 0 is kept")
+    traj = run.trajectory
+    data = traj.data.copy()
+    data["t_s"] = data["t_s"] - shift
+    return dataclasses.replace(
+        run, trajectory=Trajectory(data=data, meta=traj.meta, name=traj.name),
+        snapshots=tuple((t - shift, f) for t, f in run.snapshots), t_shift_s=float(shift),
+        clock_reason="")
 
 
 def _read_traj(path: Path) -> Trajectory:
@@ -156,12 +218,13 @@ def check_units(traj: Trajectory, *, where: str) -> None:
 
 
 def read_trajectory_input(path) -> Run:
-    """Read a trajectory CSV (with its JSON sidecar) as a :class:`Run` without a run folder."""
+    """Read a trajectory CSV (with its JSON sidecar) as a :class:`Run` without a run folder,
+    on the common clock (:func:`on_surface_clock`)."""
     path = Path(path)
     csv = path.with_suffix(".csv") if path.suffix == ".json" else path
     traj = _read_traj(csv)
     check_units(traj, where=str(csv))
-    return Run(name=traj.name, trajectory=traj, path=csv)
+    return on_surface_clock(Run(name=traj.name, trajectory=traj, path=csv))
 
 
 def read_run(path) -> Run:
@@ -177,7 +240,7 @@ def read_run(path) -> Run:
     -------
     Run
         The trajectory, the snapshot list ``(t_s, path)`` sorted by time, and
-        the contacts file.
+        the contacts file, all on the common clock (:func:`on_surface_clock`).
 
     Raises
     ------
@@ -217,8 +280,8 @@ def read_run(path) -> Run:
         if not contacts_path.exists():
             raise InputError(f"{contacts_path}: listed in trajectory.json but missing.")
     name = traj.name if traj.name != "trajectory" else path.name
-    return Run(name=name, trajectory=traj, path=path, snapshots=tuple(snaps),
-               contacts_path=contacts_path)
+    return on_surface_clock(Run(name=name, trajectory=traj, path=path, snapshots=tuple(snaps),
+                                contacts_path=contacts_path))
 
 
 def read_snapshot(path) -> dict:
@@ -313,8 +376,7 @@ def load_inputs(paths) -> list[Run]:
     for r, n in zip(runs, names, strict=True):
         if names.count(n) > 1:  # keep labels unique in tables and figures
             seen[n] = seen.get(n, 0) + 1
-            r = Run(name=f"{n}#{seen[n]}", trajectory=r.trajectory, path=r.path,
-                    snapshots=r.snapshots, contacts_path=r.contacts_path)
+            r = dataclasses.replace(r, name=f"{n}#{seen[n]}")
         out.append(r)
     return out
 

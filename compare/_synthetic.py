@@ -35,8 +35,8 @@ def synthetic_trajectory(v0_m_s: float, *, alpha_s_per_m: float = PAPER_ALPHA_S_
                          fluct_rms_m_s2: float = 0.0, fluct_corner_hz: float = 15.0,
                          noise_y_m: float = 0.0,
                          source: str = "simulation", mass_kg: float = PROJECTILE_MASS_KG,
-                         decel_slope_m_s3: float = 0.0, seed: int = 0,
-                         name: str = "synthetic") -> Trajectory:
+                         decel_slope_m_s3: float = 0.0, contact_lead_s: float = 0.0,
+                         seed: int = 0, name: str = "synthetic") -> Trajectory:
     """A trajectory with known deceleration.
 
     Downward acceleration for ``t >= 0`` (until v reaches 0, then rest)::
@@ -49,6 +49,12 @@ def synthetic_trajectory(v0_m_s: float, *, alpha_s_per_m: float = PAPER_ALPHA_S_
     v_m_s, a_m_s2`` and (simulation) ``F_N = m (g - a)``. With
     ``noise_y_m`` (tracking) y gets white noise and v, a become central
     differences of the noisy y, as a tracker would give.
+
+    ``t = 0`` is where the drag starts. With ``contact_lead_s = 0`` the
+    projectile's bottom is at the mean surface then (``y = 0``, tracking's
+    convention); with ``contact_lead_s > 0`` it first touches a grain that
+    stands above the mean surface and reaches ``y = 0`` that long after,
+    as the simulator's first-contact clock has it on a rough bed.
     """
     rng = np.random.default_rng(seed)
     dt = 1 / rate_hz
@@ -76,6 +82,8 @@ def synthetic_trajectory(v0_m_s: float, *, alpha_s_per_m: float = PAPER_ALPHA_S_
     y = np.empty_like(t)
     y[: i0 + 1] = v0_m_s * t[: i0 + 1] + 0.5 * G * t[: i0 + 1] ** 2
     y[i0:] = y[i0] + np.concatenate([[0.0], np.cumsum(0.5 * (v[i0 + 1:] + v[i0:-1]) * dt)])
+    if contact_lead_s:
+        y = y - float(np.interp(contact_lead_s, t, y))
     data = {"t_s": t, "y_m": y, "v_m_s": v, "a_m_s2": a}
     if source == "simulation":
         data["F_N"] = mass_kg * (G - a)
@@ -90,10 +98,11 @@ def synthetic_trajectory(v0_m_s: float, *, alpha_s_per_m: float = PAPER_ALPHA_S_
         "alpha_s_per_m": alpha_s_per_m, "decel_m_s2": alpha_s_per_m * v0_m_s * G,
         "impact_fraction": impact_fraction, "fluct_beta": fluct_beta,
         "fluct_rms_m_s2": fluct_rms_m_s2, "fluct_corner_hz": fluct_corner_hz,
-        "noise_y_m": noise_y_m, "seed": seed,
+        "noise_y_m": noise_y_m, "seed": seed, "contact_lead_s": contact_lead_s,
         "t_stop_s": float(t[stopped[0]]) if len(stopped) else None}}
     if source == "simulation":
         meta["projectile_mass_kg"] = mass_kg
+        meta["t_impact"] = "t = 0 at the projectile's first contact with a grain"
     return Trajectory(data=pd.DataFrame(data), meta=meta, name=name)
 
 
@@ -255,3 +264,61 @@ def write_synthetic_trajectory(path, v0_m_s: float, **kw) -> Path:
     csv, _ = write_trajectory(path, traj.data, traj.meta)
     return csv
 
+
+
+DECEL_ERROR_CASES = {
+    "tracking: 1000 fps, white y noise 1e-5 m": dict(
+        rate_hz=1000, noise_y_m=1e-5, source="tracking"),
+    "simulation: 10 kHz, drag f^-2 above 15 Hz, rms 1 m/s^2": dict(
+        rate_hz=1e4, fluct_beta=2.0, fluct_rms_m_s2=1.0, fluct_corner_hz=15.0),
+    "both: 2000 fps, 1e-5 m noise and that drag": dict(
+        rate_hz=2000, noise_y_m=1e-5, fluct_beta=2.0, fluct_rms_m_s2=1.0,
+        fluct_corner_hz=15.0, source="tracking"),
+}
+"""The three noise cases for the error of the mean deceleration
+(``tests/compare/test_decel_error.py``, ``benchmarks/accuracy_compare.py``)."""
+
+def decel_error_study(n: int, v0_m_s: float = 2.38, *, window_s=(0.02, 0.15), seed: int = 0,
+                      estimators=None, **traj_kw) -> dict:
+    """Fit ``n`` realizations of :func:`synthetic_trajectory`: scatter against quoted error.
+
+    Parameters
+    ----------
+    n : int
+        Realizations (seeds ``seed`` to ``seed + n - 1``).
+    v0_m_s : float
+    window_s : (float, float), keyword-only
+        The penetration window of every fit, s.
+    estimators : dict of str -> callable, optional, keyword-only
+        Other errors to compute: ``f(t_s, y_m) -> float`` on the window's samples.
+    **traj_kw
+        Passed to :func:`synthetic_trajectory` (rate, noise, drag fluctuations).
+
+    Returns
+    -------
+    dict
+        ``truth_m_s2`` (the deceleration alpha v0 g), arrays ``decel_m_s2``,
+        ``err_m_s2`` (:attr:`~compare.fits.PenetrationFit.decel_err_m_s2`),
+        ``ols_err_m_s2`` and one per extra estimator, ``rms_scatter_m_s2``
+        (rms of decel - truth).
+    """
+    from compare.fits import fit_penetration
+
+    extra = dict(estimators or {})
+    out = {k: np.empty(n) for k in ("decel_m_s2", "err_m_s2", "ols_err_m_s2", *extra)}
+    for i in range(n):
+        tr = synthetic_trajectory(v0_m_s, seed=seed + i, **traj_kw)
+        pen = fit_penetration(tr, window_s=window_s)
+        out["decel_m_s2"][i] = pen.decel_m_s2
+        out["err_m_s2"][i] = pen.decel_err_m_s2
+        out["ols_err_m_s2"][i] = pen.parabola.err("decel_m_s2")
+        if extra:
+            d = tr.data
+            m = d["t_s"].between(*window_s).to_numpy()
+            t, y = d["t_s"].to_numpy()[m], d["y_m"].to_numpy()[m]
+            for k, f in extra.items():
+                out[k][i] = f(t, y)
+    truth = tr.meta["synthetic"]["decel_m_s2"]
+    out["truth_m_s2"] = truth
+    out["rms_scatter_m_s2"] = float(np.sqrt(np.mean((out["decel_m_s2"] - truth) ** 2)))
+    return out

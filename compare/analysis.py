@@ -19,7 +19,7 @@ import pandas as pd
 
 from compare import fits, forces, spectra
 from compare._result import FitResult
-from compare._runs import Run, load_inputs
+from compare._runs import Run, load_inputs, on_surface_clock
 from compare.regimes import PAPER_COLLAPSE_S, PAPER_IMPACT_END_S, Regimes, find_regimes
 from compare.schema import tool_version
 from granimpact._io import atomic_path, write_json
@@ -81,6 +81,7 @@ class RunAnalysis:
                    default="")
         return {
             "name": self.name, "source": self.run.source, "v0_m_s": self.run.v0_m_s,
+            "t_shift_s": self.run.t_shift_s, "clock_reason": self.run.clock_reason,
             "a_m_s2": pen.decel_m_s2, "a_err_m_s2": pen.decel_err_m_s2,
             "a_line_m_s2": pen.line.get("decel_m_s2"),
             "a_line_err_m_s2": pen.line.err("decel_m_s2"),
@@ -219,10 +220,15 @@ class Comparison:
         out = {
             "schema": 1, "version": tool_version(),
             "conventions": (
-                "SI units. a_m_s2 is the mean deceleration in the penetration window "
-                "(positive when the projectile slows: the paper's a_y), from a parabola fit "
-                "of y(t); a_err_m_s2 its delete-one-block jackknife error. beta is the "
-                "Whittle fit of the acceleration spectrum A f^-beta + C."),
+                "SI units. t = 0 where the projectile's bottom first reaches the mean bed "
+                "surface (y_m = 0) for every run: t_shift_s is the time of that crossing on "
+                "the run's own clock (tracking ~0; simulation: after the first contact), "
+                "subtracted from all its times; a run that never reaches it keeps its own "
+                "clock (clock_reason). a_m_s2 is the mean deceleration in the penetration "
+                "window (positive when the projectile slows: the paper's a_y), from a "
+                "parabola fit of y(t); a_err_m_s2 its error for white noise in y plus drag "
+                "fluctuations, from the window's higher polynomial modes (fit_penetration). "
+                "beta is the Whittle fit of the acceleration spectrum A f^-beta + C."),
             "alpha_s_per_cm": a.get("alpha_s_per_cm"),
             "alpha_err_s_per_cm": a.err("alpha_s_per_cm"),
             "alpha_s_per_m": a.get("alpha_s_per_m"),
@@ -321,7 +327,7 @@ def analyse_forces(runs: list[Run], *, times_s=None, tol_s: float = 2e-3,
         use = sims
     else:
         use = [r for r in sims if r.snapshots and all(
-            min(abs(s[0] - t) for s in r.snapshots) <= tol_s for t in times)]
+            r.snapshot_index(t, tol_s=tol_s) is not None for t in times)]
         if not use:
             why = ("no simulation run folder among the inputs" if not sims else
                    "no run has snapshots at the paper's times "
@@ -404,7 +410,8 @@ def analyse(inputs, *, impact_end_s=PAPER_IMPACT_END_S, collapse_s=PAPER_COLLAPS
         inputs = [inputs]
     inputs = list(inputs)
     paths = [x for x in inputs if not isinstance(x, Run)]
-    runs = [x for x in inputs if isinstance(x, Run)] + (load_inputs(paths) if paths else [])
+    runs = ([on_surface_clock(x) for x in inputs if isinstance(x, Run)]
+            + (load_inputs(paths) if paths else []))
     if not runs:
         raise InputError("empty selection: no trajectory or run folder was given.")
     rate = _spectrum_rate(runs, rate_hz)
@@ -428,7 +435,8 @@ def analyse(inputs, *, impact_end_s=PAPER_IMPACT_END_S, collapse_s=PAPER_COLLAPS
                                         [err[i] for i in sel])
     depth = fits.fit_depth_vs_v0(v0, [r.stopping.get("depth_m") for r in done])
     fa = analyse_forces(runs, times_s=force_times_s)
-    settings = {"impact_end_s": impact_end_s, "collapse_s": collapse_s,
+    settings = {"clock": "t = 0 at the mean-surface crossing (y_m = 0)",
+                "impact_end_s": impact_end_s, "collapse_s": collapse_s,
                 "spectrum_quantity": spectrum_quantity, "spectrum_rate_hz": rate,
                 "band_hz": list(band_hz) if band_hz is not None else None,
                 "force_times_s": list(force_times_s) if force_times_s is not None else None,

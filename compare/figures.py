@@ -124,7 +124,7 @@ def fig1_snapshot(comp, folder) -> Figure:
         top = max(float(s.get("surface_y_m", py)), py + pr) * 100 + 2
         ax.set_ylim(top - 2 * half * 100, top)
         ax.set_aspect("equal")
-        ax.set_title(f"{s['t_s']:.3g} s", fontsize=9)
+        ax.set_title(f"{snaps[k][0]:.3g} s", fontsize=9)
         ax.set_xticks([])
         ax.set_yticks([])
     fig.suptitle(f"{ra.name}: v0 = {ra.run.v0_m_s * 100:.0f} cm/s; shading: sum of normal "
@@ -189,7 +189,8 @@ def fig2_trajectories(comp, folder) -> Figure:
     ins.set_ylabel("a / g", fontsize=7)
     ins.tick_params(labelsize=6)
     return _save(fig, Path(folder), "fig2",
-                 "Fig. 2: (a) depth y(t), experiment as points and simulation as lines, with "
+                 "Fig. 2: (a) depth y(t), experiment as points and simulation as lines, all "
+                 "with t = 0 where the projectile's bottom reaches the mean surface, with "
                  "parabola fits (dashed) over the penetration window (dot-dashed lines); (b) "
                  "velocity, each run shifted by 30 cm/s. Inset: a/g against v0 "
                  "(experiment filled circles, simulation open diamonds), line a = alpha v0 g.")

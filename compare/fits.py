@@ -105,12 +105,12 @@ class PenetrationFit:
 
     @property
     def decel_err_m_s2(self) -> float:
-        """Its standard error: the delete-one-block jackknife of the parabola fit
-        (``parabola.stats["decel_jackknife_err_m_s2"]``), which counts the
-        drag's correlated fluctuations as well as measurement noise; the
-        least-squares error when the window is too short for blocks."""
-        jk = self.parabola.stats.get("decel_jackknife_err_m_s2", math.nan) if self else math.nan
-        return jk if np.isfinite(jk) else self.parabola.err("decel_m_s2")
+        """Its standard error from the window's higher polynomial modes
+        (``parabola.stats["decel_mode_err_m_s2"]``), which counts the drag's
+        correlated fluctuations as well as the tracking noise; the
+        least-squares error when the window is too short for the modes."""
+        e = self.parabola.stats.get("decel_mode_err_m_s2", math.nan) if self else math.nan
+        return e if np.isfinite(e) else self.parabola.err("decel_m_s2")
 
     @property
     def reason(self) -> str:
@@ -118,7 +118,7 @@ class PenetrationFit:
 
 
 def fit_penetration(traj, *, regimes: Regimes | None = None, window_s=None,
-                    n_blocks: int = 8, n_jackknife: int = 4) -> PenetrationFit:
+                    n_blocks: int = 8, n_modes: int = 4) -> PenetrationFit:
     """Fit the penetration regime: parabola y(t), line v(t), and a flatness test of a(t).
 
     Parameters
@@ -132,8 +132,9 @@ def fit_penetration(traj, *, regimes: Regimes | None = None, window_s=None,
         Explicit window, s; overrides ``regimes``.
     n_blocks : int, keyword-only
         Blocks for the flatness test.
-    n_jackknife : int, keyword-only
-        Blocks deleted one at a time for the error of the mean deceleration.
+    n_modes : int, keyword-only
+        Polynomial modes above the parabola (degrees 3 to ``2 + n_modes``)
+        that measure the noise for the error of the mean deceleration.
 
     Returns
     -------
@@ -152,13 +153,46 @@ def fit_penetration(traj, *, regimes: Regimes | None = None, window_s=None,
     neighbouring samples of a(t) are strongly correlated and a per-sample
     test would call every real trajectory non-flat.
 
-    The error of the mean deceleration is a delete-one-block jackknife of
-    the parabola fit (``n_jackknife`` blocks). It is right for measurement
-    noise; for drag fluctuations whose memory is not much shorter than a
-    block (window/4, about 30 ms) it is too small: on synthetic drag with an
-    f^-2.1 spectrum above a 15 Hz corner it underestimates the scatter
-    between realizations about 2.4 times. Across runs, :func:`fit_alpha`
-    scales its error by the reduced chi-square, which absorbs this.
+    The error of the mean deceleration counts two noises: white noise in y
+    (tracking) and stationary fluctuations of the drag, which y integrates
+    twice. The estimate is linear in y, ``decel = w^T y``, and ``w``
+    annihilates constants and lines, so it is also a weighted sum of the
+    divided second differences of y, ``decel = sum_i u_i a_i`` with
+    ``D2^T u = w`` (exact, any sampling). Its variance is::
+
+        var = sigma_y^2 |w|^2 + q u^T G u
+
+    with ``sigma_y^2`` the white variance of y, ``q`` the drag's
+    fluctuation intensity at the window's scales (one-sided PSD ``2 q`` of
+    a(t); stats ``drag_psd_m2_s4_per_hz``) and ``G`` the Gram matrix of the
+    hat functions through which the second differences sample a(t): ``q u^T
+    G u`` is the variance for fluctuations whose memory is short against
+    the window. ``sigma_y^2`` comes from the third differences of y
+    (stats ``noise_y_m``), where drag enters only at order dt^4. ``q``
+    comes from the modes the parabola leaves: the projections ``c_k`` of y
+    on the discrete orthonormal polynomials of degree 3 to ``2 + n_modes``
+    have zero mean under a constant deceleration and variance
+    ``sigma_y^2 + q g_k``, with ``g_k`` the same form for that mode; ``q``
+    is their maximum-likelihood fit (``q >= 0``). The modes probe scales
+    of T/3 to T/6 (T the window), so the error assumes drag memory shorter
+    than that; with longer memory no single window can tell drift from
+    noise.
+
+    Measured on 400 synthetic runs per case at v0 = 2.38 m/s, window
+    0.02-0.15 s (``benchmarks/accuracy_compare.py``), the median quoted
+    error over the rms scatter between realizations is 1.05 for 1000 fps
+    tracking with 1e-5 m of white noise in y; 1.01 for drag fluctuations
+    (f^-2 above a 15 Hz corner, rms 1 m/s^2) at 10 kHz, 0.93 at 100 kHz,
+    1.01 for f^-2.1; and 0.97 for noise and drag at 2000 fps. The
+    delete-one-block jackknife of the y parabola quoted before gave 1.50,
+    0.61, 0.59, 0.61 and 0.64: near right for tracking noise, but 1.6
+    times too small under drag fluctuations, because blocks of y share the
+    integrated drag (least squares: 0.97, and 0.01-0.03 under drag).
+    Batch means over 6 blocks of ``u_i a_i`` (lag-1 cross terms included)
+    fail both ways: white noise in y enters adjacent blocks of second
+    differences with large opposite terms, which leaves an error 48 times
+    too large for tracking noise, and with so few blocks the subtracted
+    mean makes it 0.5-0.7 of the truth under drag.
 
     Example
     -------
@@ -168,6 +202,9 @@ def fit_penetration(traj, *, regimes: Regimes | None = None, window_s=None,
     """
     if not isinstance(n_blocks, (int, np.integer)) or n_blocks < 3:
         raise InputError(f"`n_blocks` must be an integer >= 3, got {n_blocks!r}.")
+    if not isinstance(n_modes, (int, np.integer)) or n_modes < 1:
+        raise InputError(f"`n_modes` must be an integer >= 1, got {n_modes!r}; 4 (degrees "
+                         "3-6) is the default.")
     data, name = _table(traj)
     win, why = _resolve_window(traj, regimes, window_s)
     names = ("parabola y(t)", "line v(t)", "flatness of a(t)")
@@ -187,24 +224,14 @@ def fit_penetration(traj, *, regimes: Regimes | None = None, window_s=None,
     v = d["v_m_s"].to_numpy(float)
     X = np.column_stack([np.ones_like(tau), tau, tau**2])
     c, cov, s2, _ = _ols(X, y)
-    # Delete-one-block jackknife: blocks longer than the fluctuations' memory.
-    groups = np.minimum((tau - tau[0]) / (tau[-1] - tau[0] + 1e-300) * n_jackknife,
-                        n_jackknife - 1).astype(int)
-    jk = []
-    for g in range(n_jackknife):
-        keep = groups != g
-        if keep.sum() >= 4:
-            jk.append(-2 * np.linalg.lstsq(X[keep], y[keep], rcond=None)[0][2])
-    jk = np.array(jk)
-    jk_err = (math.sqrt((len(jk) - 1) / len(jk) * float(np.sum((jk - jk.mean()) ** 2)))
-              if len(jk) >= 3 else math.nan)
+    w = -2 * np.linalg.pinv(X)[2]  # decel = w^T y
+    mode = _decel_mode_error(t, y, w, n_modes=int(n_modes))
     parabola = FitResult(
         name="parabola y(t)", ok=True, window=win, n=n,
         params={"decel_m_s2": -2 * c[2], "v_c_m_s": c[1], "y_c_m": c[0], "t_c_s": tc},
         errors={"decel_m_s2": 2 * math.sqrt(cov[2, 2]), "v_c_m_s": math.sqrt(cov[1, 1]),
                 "y_c_m": math.sqrt(cov[0, 0])},
-        stats={"rms_residual_m": math.sqrt(s2), "decel_jackknife_err_m_s2": jk_err,
-               "n_jackknife": n_jackknife},
+        stats={"rms_residual_m": math.sqrt(s2), **mode},
     )
     X = np.column_stack([np.ones_like(tau), tau])
     c, cov, s2, _ = _ols(X, v)
@@ -216,6 +243,97 @@ def fit_penetration(traj, *, regimes: Regimes | None = None, window_s=None,
     )
     flatness = _flatness(t, v, win, n_blocks)
     return PenetrationFit(parabola, line, flatness)
+
+
+# --- the error of the mean deceleration -------------------------------------------------
+
+def _second_differences(t: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Divided second differences ``a_i = 2 [s_i - s_(i-1)] / (t_(i+1) - t_(i-1))``,
+    ``s_i`` the slope between samples i and i+1; shape (n - 2,), any sampling."""
+    h = np.diff(t)
+    return 2 * np.diff(np.diff(y) / h) / (h[:-1] + h[1:])
+
+
+def _second_difference_weights(t: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """The weights ``u`` (shape (n - 2,)) with ``u^T a = w^T y`` for every y.
+
+    Solves ``D2^T u = w`` for the operator of :func:`_second_differences`
+    by two cumulative sums (O(n)); ``w`` must annihilate constants and lines
+    (``sum w = 0``, ``w^T t = 0``), as the weights of a curvature do. Raises
+    ``ValueError`` if the identity does not hold to round-off.
+    """
+    h = np.diff(t)
+    q = -np.cumsum(w)[:-1]                              # weights on the slopes
+    m = np.concatenate([[0.0], -np.cumsum(q * h)])      # u_i c_i, zero at both ends
+    c = 2 / (h[:-1] + h[1:])
+    u = m[1:-1] / c
+    resid = max(abs(m[-1]) / (float(np.abs(m).max()) or 1.0),
+                abs(float(np.sum(w))) / (float(np.abs(w).sum()) or 1.0))
+    if not resid < 1e-9:
+        raise ValueError(f"D2^T u = w left a relative residual {resid:.2g}: w does not "
+                         "annihilate constants and lines")
+    return u
+
+
+def _hat_gram_form(t: np.ndarray, u: np.ndarray) -> float:
+    """``u^T G u``: the variance of ``u^T a`` per unit drag intensity.
+
+    The divided second difference ``a_i`` is the mean of a(t) under a hat of
+    unit area on ``[t_(i-1), t_(i+1)]``; for fluctuations of a with
+    covariance ``q delta(tau)`` the variance of ``u^T a`` is ``q`` times the
+    Gram form of those hats (tridiagonal).
+    """
+    h = np.diff(t)
+    span = h[:-1] + h[1:]
+    c = 2 / span
+    return float(np.sum(u**2 * c**2 * span / 3)
+                 + np.sum(u[:-1] * u[1:] * c[:-1] * c[1:] * h[1:-1] / 3))
+
+
+def _white_noise_variance(t: np.ndarray, y: np.ndarray) -> float:
+    """Variance of white noise in y from its third differences (drag enters as dt^4)."""
+    idx = np.arange(len(t) - 3)[:, None] + np.arange(4)[None, :]
+    tt = t[idx]
+    lam = np.empty_like(tt)
+    for j in range(4):
+        lam[:, j] = 1 / np.prod([tt[:, j] - tt[:, k] for k in range(4) if k != j], axis=0)
+    z = np.sum(lam * y[idx], axis=1)
+    return float(np.sum(z**2) / np.sum(lam**2))
+
+
+def _decel_mode_error(t: np.ndarray, y: np.ndarray, w: np.ndarray, *, n_modes: int) -> dict:
+    """The error of ``decel = w^T y`` for white noise in y plus drag fluctuations.
+
+    See the Notes of :func:`fit_penetration`. Returns the stats
+    ``decel_mode_err_m_s2`` (NaN when the window has too few points for the
+    modes), ``n_modes``, ``noise_y_m`` and ``drag_psd_m2_s4_per_hz``.
+    """
+    out = {"decel_mode_err_m_s2": math.nan, "n_modes": n_modes, "noise_y_m": math.nan,
+           "drag_psd_m2_s4_per_hz": math.nan}
+    kmax = 2 + n_modes
+    if len(t) < max(2 * (kmax + 1), 12):
+        return out
+    x = 2 * (t - 0.5 * (t[0] + t[-1])) / (t[-1] - t[0])
+    basis, _ = np.linalg.qr(np.polynomial.legendre.legvander(x, kmax))
+    modes = basis[:, 3:]
+    c2 = (modes.T @ y) ** 2
+    g = np.array([_hat_gram_form(t, _second_difference_weights(t, m)) for m in modes.T])
+    s2 = _white_noise_variance(t, y)
+    # Maximum likelihood of q in c_k ~ N(0, s2 + q g_k), q >= 0 (Fisher scoring).
+    q = max(0.0, float(np.sum((c2 - s2) * g) / np.sum(g * g)))
+    floor = 1e-12 * float(np.max(c2)) + 1e-300
+    for _ in range(20):
+        v = np.maximum(s2 + q * g, floor)
+        step = float(np.sum(g * (c2 - v) / v**2) / np.sum(g * g / v**2))
+        q_new = max(0.0, q + step)
+        if abs(q_new - q) <= 1e-10 * max(q, floor):
+            q = q_new
+            break
+        q = q_new
+    var = s2 * float(w @ w) + q * _hat_gram_form(t, _second_difference_weights(t, w))
+    out.update(decel_mode_err_m_s2=math.sqrt(var), noise_y_m=math.sqrt(s2),
+               drag_psd_m2_s4_per_hz=2 * q)
+    return out
 
 
 def _flatness(t, v, win, n_blocks) -> FitResult:

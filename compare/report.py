@@ -206,6 +206,13 @@ def _headline(comp: Comparison) -> str:
     return _table(["quantity"] + [src[s] for s in cols] + ["paper"], rows)
 
 
+def _clock_cell(run) -> str:
+    """The run's clock shift in ms (its own time of the surface crossing), or why it has none."""
+    if run.clock_reason:
+        return f'<span class="fail">none: {_e(run.clock_reason)}</span>'
+    return f"{run.t_shift_s * 1e3:+.3f}"
+
+
 def _runs_table(comp: Comparison) -> str:
     rows = []
     for r in comp.runs:
@@ -216,7 +223,7 @@ def _runs_table(comp: Comparison) -> str:
                 + (" (flat)" if fl.stats["flat"] else " (not flat)")) if fl else (
             f'<span class="fail">{_e(fl.reason)}</span>')
         rows.append([
-            _e(r.name), _e(r.run.source), _fmt(r.run.v0_m_s * 100, 4),
+            _e(r.name), _e(r.run.source), _fmt(r.run.v0_m_s * 100, 4), _clock_cell(r.run),
             _pm(p.decel_m_s2, p.decel_err_m_s2, 4, 100) if p else
             f'<span class="fail">{_e(p.reason)}</span>',
             _window(p.parabola), flat,
@@ -226,7 +233,8 @@ def _runs_table(comp: Comparison) -> str:
             f'<span class="fail">{_e(r.stopping.reason)}</span>',
             _fmt(r.stopping.get("depth_m") * 100, 3),
         ])
-    return _table(["run", "source", "v0 (cm/s)", "deceleration (cm/s&sup2;)", "window",
+    return _table(["run", "source", "v0 (cm/s)", "t = 0 shift (ms)",
+                   "deceleration (cm/s&sup2;)", "window",
                    "flatness of a(t)", "beta [95%]", "stopping time (s)", "depth (cm)"], rows)
 
 
@@ -302,11 +310,17 @@ def render_html(comp: Comparison, *, title: str = "Projectile impact: data again
 <p class="muted">granimpact {_e(tool_version())}, {when}. Reference: M. Pica Ciamarra et al.,
 Phys. Rev. Lett. 92, 194301 (2004). Files are SI; this page shows the paper's units.</p>
 <h2>Inputs</h2><ul>{inputs}</ul>
+<p class="muted">Clock: t = 0 where the projectile's bottom first reaches the mean bed
+surface (y = 0), for experiment and simulation alike. Tracking puts its t = 0 there already;
+the simulator puts it at the first contact with a grain, earlier on a rough bed, so each
+run's times (trajectory, snapshots, contacts) are shifted by its own crossing time, listed
+under Runs as the t = 0 shift.</p>
 <p class="muted">Penetration window for every fit: {win}. Spectra: {_e(s['spectrum_quantity'])}
 at a common rate of {_fmt(s['spectrum_rate_hz'], 5)} Hz, multitaper (DPSS, NW = 4), Whittle
 fit of A f<sup>-&beta;</sup> + C (the floor only when a likelihood-ratio test asks for it).
-Deceleration errors: delete-one-block jackknife (4 blocks) of the parabola fit; too small
-when the drag's fluctuations remember longer than a block.</p>
+Deceleration errors: white noise in y (tracking) plus the drag's fluctuations, both measured
+on the polynomial modes of degree 3&ndash;6 that the parabola leaves; right when the drag's
+memory is shorter than a sixth of the window.</p>
 <h2>Headline: this data against the paper</h2>{_headline(comp)}
 <h2>Runs</h2>{_runs_table(comp)}
 <h2>Figures</h2>{_figures(comp)}

@@ -159,6 +159,47 @@ def validate(data: pd.DataFrame, meta: dict, *, where: str = "trajectory") -> No
         raise InputError(f"{where}: sidecar 'v0_m_s' is {v0}; the impact speed was not measured.")
 
 
+def surface_crossing_s(data: pd.DataFrame) -> tuple[float, str]:
+    """When the projectile's bottom first reaches the mean bed surface, ``y_m = 0``.
+
+    The one clock :mod:`compare` puts every trajectory on. Tracking already
+    puts ``t = 0`` there; the simulator puts it at the first contact with a
+    grain, which on a rough bed comes 1-3 ms earlier, while ``y_m`` is still
+    negative (measured from the mean surface, ``surface_y_m``).
+
+    Parameters
+    ----------
+    data : pandas.DataFrame
+        Columns ``t_s`` and ``y_m`` (rows with NaN depth are skipped).
+
+    Returns
+    -------
+    (float, str)
+        The time on the trajectory's own clock, s, linearly interpolated
+        between the last sample above the surface and the first at or below
+        it; ``(nan, reason)`` when the record never reaches the surface from
+        above (a weak impact stopped above it, or a record that starts below it).
+    """
+    t = data["t_s"].to_numpy(float)
+    y = data["y_m"].to_numpy(float)
+    ok = np.isfinite(y)
+    t, y = t[ok], y[ok]
+    if len(t) == 0:
+        return np.nan, "no sample has a depth y_m"
+    below = np.nonzero(y >= 0)[0]
+    if len(below) == 0:
+        return np.nan, (f"the projectile never reaches the mean surface (y_m = 0): its "
+                        f"bottom stays {-y.max() * 1e3:.3g} mm above it")
+    i = int(below[0])
+    if i == 0:
+        if y[0] == 0:
+            return float(t[0]), ""
+        return np.nan, (f"the record starts below the mean surface (y_m = {y[0] * 1e3:.3g} mm "
+                        f"at t = {t[0]:.4g} s), so the crossing is not in it")
+    f = -y[i - 1] / (y[i] - y[i - 1])
+    return float(t[i - 1] + f * (t[i] - t[i - 1])), ""
+
+
 def sidecar_path(path) -> Path:
     """The JSON sidecar of a trajectory CSV (same stem)."""
     return Path(path).with_suffix(".json")

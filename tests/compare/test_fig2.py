@@ -33,9 +33,10 @@ def test_each_run_decelerates_at_alpha_v0_g(comparison):
         pen = r.penetration
         assert pen.window_s == (0.02, 0.15)
         # The drag fluctuations (rms 1 m/s^2, 15 Hz corner) move a window's mean by about
-        # 0.5 m/s^2 (rms over realizations), more than the jackknife error says (documented).
-        assert pen.decel_m_s2 == pytest.approx(truth, abs=1.5)
+        # 0.35 m/s^2 (rms over realizations); the quoted error counts them
+        # (tests/compare/test_decel_error.py), so it bounds the miss.
         assert pen.decel_err_m_s2 > 0
+        assert abs(pen.decel_m_s2 - truth) < 4 * pen.decel_err_m_s2, r.name
         assert pen.flatness.stats["p_value"] > 0.001
 
 
