@@ -242,17 +242,27 @@ def _body_pair(i, j, x, y, vx, vy, w, r, m, k, gn, gs, mu, sym, xi, kt, dth):
 def pair_forces(x, y, vx, vy, w, r, m, n, pstart, pj, k, gn, gs, mu, sym, kt, dth, ph,
                 pfx, pfy, pta, ptb):
     """The force of every grain pair, once: on ``i`` (``-`` on ``j``), torques."""
-    spring = kt > 0.0
-    for i in prange(n):
-        for p in range(pstart[i], pstart[i + 1]):
-            xi = ph[p] if spring else 0.0
-            f = _body_pair(i, pj[p], x, y, vx, vy, w, r, m, k, gn, gs, mu, sym, xi, kt, dth)[1]
-            pfx[p] = f[0]
-            pfy[p] = f[1]
-            pta[p] = f[4] * f[3]
-            ptb[p] = f[5] * f[3]
-            if spring:
+    if kt > 0.0:
+        for i in prange(n):
+            for p in range(pstart[i], pstart[i + 1]):
+                f = _body_pair(i, pj[p], x, y, vx, vy, w, r, m, k, gn, gs, mu, sym, ph[p], kt,
+                               dth)[1]
+                _store_pair(p, f, pfx, pfy, pta, ptb)
                 ph[p] = f[6]
+    else:  # the paper's law: no springs touched, the branch taken once
+        for i in prange(n):
+            for p in range(pstart[i], pstart[i + 1]):
+                f = _body_pair(i, pj[p], x, y, vx, vy, w, r, m, k, gn, gs, mu, sym, 0.0, 0.0,
+                               0.0)[1]
+                _store_pair(p, f, pfx, pfy, pta, ptb)
+
+
+@njit(inline="always", **JIT)
+def _store_pair(p, f, pfx, pfy, pta, ptb):
+    pfx[p] = f[0]
+    pfy[p] = f[1]
+    pta[p] = f[4] * f[3]
+    ptb[p] = f[5] * f[3]
 
 
 @njit(inline="always", **JIT)
@@ -271,20 +281,38 @@ def _walls(i, xi, yi, vxi, vyi, wi, ri, mi, width, k, gn, gs, mu, sym, kt, dth, 
     fx = 0.0
     fy = 0.0
     tq = 0.0
-    spring = kt > 0.0
-    for c in range(3):
-        dx, dy = _wall_dist(WALL_LEFT - c, xi, yi, width)
-        if dx * dx + dy * dy >= ri * ri:
-            if spring:
+    if kt > 0.0:
+        for c in range(3):
+            dx, dy = _wall_dist(WALL_LEFT - c, xi, yi, width)
+            if dx * dx + dy * dy >= ri * ri:
                 wh[i, c] = 0.0
-            continue
-        h = wh[i, c] if spring else 0.0
-        f = pair_force(dx, dy, vxi, vyi, wi, ri, 0.0, 0.0, mi, k, gn, gs, mu, sym, h, kt, dth)
+                continue
+            f = pair_force(dx, dy, vxi, vyi, wi, ri, 0.0, 0.0, mi, k, gn, gs, mu, sym,
+                           wh[i, c], kt, dth)
+            fx += f[0]
+            fy += f[1]
+            tq += f[4] * f[3]
+            wh[i, c] = f[6]
+        return fx, fy, tq
+    # the paper's law: one comparison per wall for a grain away from it
+    if xi < ri:
+        f = pair_force(-xi, 0.0, vxi, vyi, wi, ri, 0.0, 0.0, mi, k, gn, gs, mu, sym, 0.0, 0.0,
+                       0.0)
         fx += f[0]
         fy += f[1]
         tq += f[4] * f[3]
-        if spring:
-            wh[i, c] = f[6]
+    if width - xi < ri:
+        f = pair_force(width - xi, 0.0, vxi, vyi, wi, ri, 0.0, 0.0, mi, k, gn, gs, mu, sym, 0.0,
+                       0.0, 0.0)
+        fx += f[0]
+        fy += f[1]
+        tq += f[4] * f[3]
+    if yi < ri:
+        f = pair_force(0.0, -yi, vxi, vyi, wi, ri, 0.0, 0.0, mi, k, gn, gs, mu, sym, 0.0, 0.0,
+                       0.0)
+        fx += f[0]
+        fy += f[1]
+        tq += f[4] * f[3]
     return fx, fy, tq
 
 
