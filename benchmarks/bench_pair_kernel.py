@@ -5,13 +5,15 @@ Usage::
     .venv/bin/python benchmarks/bench_pair_kernel.py [--reps 300]
 
 On the shipped paper bed (one thread), times ``simulate._kernels.pair_forces``
-(the paper's law) per pair in the half list, beside variants of the same loop
-written here: the law with every body's own values hoisted out of the pair
-loop, the state packed into one row per body (one cache line per gather), the
-law with the square root and the divisions replaced by multiplications (wrong
-physics: only a cost), and a floor that only gathers the partner's position
-and stores four numbers. The first two must give the kernel's forces bit for
-bit (checked); the differences say what a rewrite of the loop could win.
+(the paper's law; it also sums each grain's own pairs and writes the reactions
+into the partners' slots) per pair in the half list, beside variants of the
+same loop written here, which store four numbers per pair: the law with every
+body's own values hoisted out of the pair loop, the state packed into one row
+per body (one cache line per gather), the law with the square root and the
+divisions replaced by multiplications (wrong physics: only a cost), and a
+floor that only gathers the partner's position and stores four numbers. The
+first two must give the kernel's pair forces bit for bit (checked); the
+differences say what a rewrite of the loop could win.
 Record the table in docs/benchmarks.md.
 """
 
@@ -128,7 +130,7 @@ def main(argv=None) -> int:
                      dt_s=1e-6)
     sim.advance(10)
     n = sim.n_grains
-    _, _, pstart, pj, _, _, pfx, pfy, pta, ptb, ph = sim._L
+    _, _, pstart, pj, _, _, pslot, spx, spy, spt, ph = sim._L
     md = sim.model
     k, gn, gs, mu = md.k_N_per_m, md.gamma_n_per_s, md.gamma_s_per_s, md.mu
     n_pairs = int(pstart[n])
@@ -146,16 +148,19 @@ def main(argv=None) -> int:
             f()
         return (time.perf_counter() - t) / args.reps / n_pairs * 1e9
 
+    fx, fy, tq = (np.empty(n) for _ in range(3))
     rows = [("kernel (simulate._kernels.pair_forces)",
-             per_pair(lambda: K.pair_forces(*s, n, pstart, pj, k, gn, gs, mu, False, 0.0, 0.0,
-                                            ph, pfx, pfy, pta, ptb)))]
-    ref = np.stack([pfx[:n_pairs], pfy[:n_pairs], pta[:n_pairs], ptb[:n_pairs]], axis=1)
+             per_pair(lambda: K.pair_forces(*s, n, pstart, pj, pslot, k, gn, gs, mu, False, 0.0,
+                                            0.0, ph, fx, fy, tq, spx, spy, spt)))]
+    slot = pslot[:n_pairs]
+    ref = np.stack([spx[slot], spy[slot], spt[slot]], axis=1)  # force on i, torque on j
     rows.append(("own values hoisted", per_pair(
         lambda: hoisted(*s, n, pstart, pj, k, gn, gs, mu, False, *a))))
-    assert np.array_equal(np.stack(a, axis=1), ref), "hoisted variant differs from the kernel"
+    assert np.array_equal(np.stack([a[0], a[1], a[3]], axis=1), ref), \
+        "hoisted variant differs from the kernel"
     rows.append(("state packed one row per body", per_pair(
         lambda: packed(st, n, pstart, pj, k, gn, gs, mu, out))))
-    assert np.array_equal(out, ref), "packed variant differs from the kernel"
+    assert np.array_equal(out[:, [0, 1, 3]], ref), "packed variant differs from the kernel"
     rows.append(("no sqrt, no division (not the law)", per_pair(
         lambda: hoisted(*s, n, pstart, pj, k, gn, gs, mu, True, *a))))
     rows.append(("floor: gather x, y, store four", per_pair(

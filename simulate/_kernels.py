@@ -17,10 +17,14 @@ Neighbour lists
 - projectile: ``qj[:nq]`` lists the grains within ``R + r_j + 2 skin``;
   ``qidx[j]`` is grain ``j``'s place in it, or -1.
 
-Every pair force is computed once, into per-pair arrays, by a loop that
-threads share by grain; a second loop lets each grain sum its own pairs in a
-fixed order. No two threads write the same element and no sum depends on how
-the work was split: results are identical for any number of threads.
+Every pair force is computed once, by a loop that threads share by grain:
+grain ``i`` sums its own pairs into ``fx[i]`` (in the order of its row) and
+writes each pair's reaction into the partner's slot, ``spx[pslot[p]]``, the
+slots of grain ``j`` lying at ``mstart[j] .. mstart[j + 1] - 1`` in the order
+of ``mlist``. A second loop lets each grain add its partner slots, in that
+order, then the projectile, walls and gravity. No two threads write the same
+element and no sum depends on how the work was split: results are identical
+for any number of threads.
 
 A list that outgrows its array is reported (the true count is returned) and
 reallocated by the caller, never silently truncated.
@@ -239,30 +243,48 @@ def _body_pair(i, j, x, y, vx, vy, w, r, m, k, gn, gs, mu, sym, xi, kt, dth):
 
 
 @njit(parallel=True, **JIT)
-def pair_forces(x, y, vx, vy, w, r, m, n, pstart, pj, k, gn, gs, mu, sym, kt, dth, ph,
-                pfx, pfy, pta, ptb):
-    """The force of every grain pair, once: on ``i`` (``-`` on ``j``), torques."""
+def pair_forces(x, y, vx, vy, w, r, m, n, pstart, pj, pslot, k, gn, gs, mu, sym, kt, dth, ph,
+                fx, fy, tq, spx, spy, spt):
+    """The force of every grain pair, once.
+
+    ``fx[i]``, ``fy[i]``, ``tq[i]`` become the sums over grain ``i``'s own
+    pairs; each pair's force on ``i`` and torque on ``j`` go to ``j``'s slot
+    ``pslot[p]`` of ``spx``, ``spy``, ``spt`` (``j`` feels ``-spx``, ``-spy``).
+    """
     if kt > 0.0:
         for i in prange(n):
+            a = 0.0
+            b = 0.0
+            c = 0.0
             for p in range(pstart[i], pstart[i + 1]):
                 f = _body_pair(i, pj[p], x, y, vx, vy, w, r, m, k, gn, gs, mu, sym, ph[p], kt,
                                dth)[1]
-                _store_pair(p, f, pfx, pfy, pta, ptb)
+                a, b, c = _store_pair(pslot[p], f, a, b, c, spx, spy, spt)
                 ph[p] = f[6]
+            fx[i] = a
+            fy[i] = b
+            tq[i] = c
     else:  # the paper's law: no springs touched, the branch taken once
         for i in prange(n):
+            a = 0.0
+            b = 0.0
+            c = 0.0
             for p in range(pstart[i], pstart[i + 1]):
                 f = _body_pair(i, pj[p], x, y, vx, vy, w, r, m, k, gn, gs, mu, sym, 0.0, 0.0,
                                0.0)[1]
-                _store_pair(p, f, pfx, pfy, pta, ptb)
+                a, b, c = _store_pair(pslot[p], f, a, b, c, spx, spy, spt)
+            fx[i] = a
+            fy[i] = b
+            tq[i] = c
 
 
 @njit(inline="always", **JIT)
-def _store_pair(p, f, pfx, pfy, pta, ptb):
-    pfx[p] = f[0]
-    pfy[p] = f[1]
-    pta[p] = f[4] * f[3]
-    ptb[p] = f[5] * f[3]
+def _store_pair(slot, f, a, b, c, spx, spy, spt):
+    """Add a pair's force and torque to its first grain's sums; the reaction to the slot."""
+    spx[slot] = f[0]
+    spy[slot] = f[1]
+    spt[slot] = f[5] * f[3]
+    return a + f[0], b + f[1], c + f[4] * f[3]
 
 
 @njit(inline="always", **JIT)
@@ -382,16 +404,18 @@ def projectile_forces(x, y, vx, vy, w, r, m, ip, qj, nq, width, walls, g,
 
 
 @njit(parallel=True, **JIT)
-def sum_kick_drift(x, y, vx, vy, w, r, m, inv_m, inv_i, n, pstart, mstart, mlist,
-                   pfx, pfy, pta, ptb, qidx, qfx, qfy, qtb, has_q, width, walls, g, drag,
+def sum_kick_drift(x, y, vx, vy, w, r, m, inv_m, inv_i, n, mstart, spx, spy, spt,
+                   qidx, qfx, qfy, qtb, has_q, width, walls, g, drag,
                    k, gn, gs, mu, sym, kt, dth, wh, fx, fy, tq, h, dt, xref, yref, lim2):
-    """Each grain sums its forces, then ``v += h f/m`` and, if ``dt > 0``,
+    """Each grain completes its forces, then ``v += h f/m`` and, if ``dt > 0``,
     ``x += dt v``. Returns how many grains are now more than ``sqrt(lim2)``
     from where the list was built.
 
-    Summation order per grain (fixed): its own pairs, the pairs where it is
-    the partner, the projectile, the walls, gravity and drag. ``drag``
-    (1/s) is a background drag ``-m drag v`` (bed preparation only).
+    Summation order per grain (fixed): its own pairs (already in ``fx``,
+    ``fy``, ``tq`` from :func:`pair_forces`), the pairs where it is the
+    partner (its slots, in ``mlist`` order), the projectile, the walls,
+    gravity and drag. ``drag`` (1/s) is a background drag ``-m drag v`` (bed
+    preparation only).
     """
     over = 0
     for i in prange(n):
@@ -401,18 +425,13 @@ def sum_kick_drift(x, y, vx, vy, w, r, m, inv_m, inv_i, n, pstart, mstart, mlist
         vyi = vy[i]
         wi = w[i]
         mi = m[i]
-        fxi = 0.0
-        fyi = 0.0
-        tqi = 0.0
-        for p in range(pstart[i], pstart[i + 1]):
-            fxi += pfx[p]
-            fyi += pfy[p]
-            tqi += pta[p]
+        fxi = fx[i]
+        fyi = fy[i]
+        tqi = tq[i]
         for s in range(mstart[i], mstart[i + 1]):
-            p = mlist[s]
-            fxi -= pfx[p]
-            fyi -= pfy[p]
-            tqi += ptb[p]
+            fxi -= spx[s]
+            fyi -= spy[s]
+            tqi += spt[s]
         if has_q:
             a = qidx[i]
             if a >= 0:
@@ -484,7 +503,7 @@ def _rebuild(x, y, r, n, skin, L, xref, yref, stats, kt):
     With tangential springs (``kt > 0``) each pair of the new list takes its
     spring from the same pair in the old list (0 for a new pair).
     """
-    scratch, cnt, pstart, pj, mstart, mlist, pfx, pfy, pta, ptb, ph = L
+    scratch, cnt, pstart, pj, mstart, mlist, pslot, spx, spy, spt, ph = L
     spring = kt > 0.0
     if spring:
         old_start = pstart.copy()
@@ -500,10 +519,10 @@ def _rebuild(x, y, r, n, skin, L, xref, yref, stats, kt):
             size = total + total // 4 + 16
             pj = np.empty(size, np.int64)
             mlist = np.empty(size, np.int64)
-            pfx = np.empty(size)
-            pfy = np.empty(size)
-            pta = np.empty(size)
-            ptb = np.empty(size)
+            pslot = np.empty(size, np.int64)
+            spx = np.empty(size)
+            spy = np.empty(size)
+            spt = np.empty(size)
             ph = np.zeros(size)
             stats[2] += 1
             continue
@@ -522,7 +541,9 @@ def _rebuild(x, y, r, n, skin, L, xref, yref, stats, kt):
         xref[i] = x[i]
         yref[i] = y[i]
     stats[0] += 1
-    return scratch, cnt, pstart, pj, mstart, mlist, pfx, pfy, pta, ptb, ph
+    for s in range(pstart[n]):  # each pair's slot among its partner's
+        pslot[mlist[s]] = s
+    return scratch, cnt, pstart, pj, mstart, mlist, pslot, spx, spy, spt, ph
 
 
 @njit(**JIT)
@@ -566,10 +587,10 @@ def step_forces(x, y, vx, vy, w, r, m, inv_m, inv_i, n, ip, L, Q, nq, width, wal
     The projectile is not moved here. Returns (grains over the skin,
     projectile contacts, grains' fx on the projectile, fy on it).
     """
-    scratch, cnt, pstart, pj, mstart, mlist, pfx, pfy, pta, ptb, ph = L
+    scratch, cnt, pstart, pj, mstart, mlist, pslot, spx, spy, spt, ph = L
     qj, qidx, qfx, qfy, qtb, qh = Q
-    pair_forces(x, y, vx, vy, w, r, m, n, pstart, pj, k, gn, gs, mu, sym, kt, dth, ph,
-                pfx, pfy, pta, ptb)
+    pair_forces(x, y, vx, vy, w, r, m, n, pstart, pj, pslot, k, gn, gs, mu, sym, kt, dth, ph,
+                fx, fy, tq, spx, spy, spt)
     nc = 0
     fxg = 0.0
     fyg = 0.0
@@ -577,8 +598,8 @@ def step_forces(x, y, vx, vy, w, r, m, inv_m, inv_i, n, ip, L, Q, nq, width, wal
         nc, fxg, fyg = projectile_forces(x, y, vx, vy, w, r, m, ip, qj, nq, width, walls, g,
                                          k, gn, gs, mu, sym, kt, dth, qh, wh, fx, fy, tq,
                                          qfx, qfy, qtb, pc, pc_row)
-    over = sum_kick_drift(x, y, vx, vy, w, r, m, inv_m, inv_i, n, pstart, mstart, mlist,
-                          pfx, pfy, pta, ptb, qidx, qfx, qfy, qtb, ip >= 0, width, walls, g,
+    over = sum_kick_drift(x, y, vx, vy, w, r, m, inv_m, inv_i, n, mstart, spx, spy, spt,
+                          qidx, qfx, qfy, qtb, ip >= 0, width, walls, g,
                           drag, k, gn, gs, mu, sym, kt, dth, wh, fx, fy, tq, h, dt, xref,
                           yref, lim2)
     return over, nc, fxg, fyg
