@@ -25,6 +25,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.ticker as mticker  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.collections import EllipseCollection  # noqa: E402
 
@@ -147,7 +148,7 @@ def fig2_trajectories(comp, folder) -> Figure:
         t = d["t_s"].to_numpy()
         y = d["y_m"].to_numpy() * 100
         v = d["v_m_s"].to_numpy() * 100 + 30 * k
-        label = f"{ra.name} ({ra.run.v0_m_s * 100:.0f} cm/s)"
+        label = f"{ra.name}, {ra.run.source} ({ra.run.v0_m_s * 100:.0f} cm/s)"
         if ra.run.source == "tracking":
             step = max(1, len(t) // 150)
             ax1.plot(t[::step], y[::step], color=c, label=label, **_EXP_STYLE)
@@ -218,23 +219,41 @@ def fig3_force(comp, folder) -> Figure:
     ax.set_ylabel("F (N)")
     ax.set_title(f"{ra.name}: v0 = {ra.run.v0_m_s * 100:.0f} cm/s", fontsize=9)
     spec = ra.spectrum.get("spectrum")
-    w = ra.spectrum["whittle"]
+    native = ra.spectrum_native
     if spec is not None:
-        ins = ax.inset_axes([0.5, 0.5, 0.47, 0.45])
-        ins.loglog(spec.f_hz, spec.psd, lw=0.6, color="0.4")
-        if w:
+        ins = ax.inset_axes([0.5, 0.5, 0.47, 0.45], zorder=5)
+        ins.set_facecolor("white")
+        ins.loglog(spec.f_hz, spec.psd, lw=0.6, color="0.6",
+                   label=f"at the common {spec.rate_hz:.0f} Hz")
+        titles = []
+        for sp, w, color in ((spec, ra.spectrum["whittle"], "r"),
+                             (native and native["spectrum"], native and native["whittle"], "b")):
+            if sp is None or not w:
+                continue
+            if sp is not spec:
+                keep = sp.f_hz <= 5 * w.window[1]
+                ins.loglog(sp.f_hz[keep], sp.psd[keep], lw=0.6, color="k",
+                           label=f"at its own {sp.rate_hz:.0f} Hz")
             lo, hi = w.window
             ff = np.geomspace(lo, hi, 50)
-            ins.loglog(ff, w["A"] * ff ** -w["beta"] + w["C"], "r-", lw=1)
-            ins.set_title(f"beta = {w['beta']:.2f} [{w.stats['beta_lo']:.2f}, "
-                          f"{w.stats['beta_hi']:.2f}], {lo:.0f}-{hi:.0f} Hz", fontsize=7)
+            ins.loglog(ff, w["A"] * ff ** -w["beta"] + w["C"], "-", color=color, lw=1)
+            titles.append(f"beta = {w['beta']:.2f} [{w.stats['beta_lo']:.2f}, "
+                          f"{w.stats['beta_hi']:.2f}] at {sp.rate_hz:.0f} Hz, "
+                          f"{lo:.0f}-{hi:.0f} Hz")
+        if titles:
+            ins.set_title("\n".join(titles), fontsize=6)
+        if native is not None:
+            ins.legend(fontsize=5, loc="lower left")
+        ins.yaxis.set_minor_formatter(mticker.NullFormatter())
         ins.set_xlabel("f (Hz)", fontsize=7)
         ins.set_ylabel("PSD of a", fontsize=7)
         ins.tick_params(labelsize=6)
     return _save(fig, Path(folder), "fig3",
                  f"Fig. 3: force on the projectile, run {ra.name}; dot-dashed lines bound the "
                  "penetration window. Inset: multitaper spectrum of the acceleration in the "
-                 "window with the Whittle fit of A f^-beta + C over its band.")
+                 "window at the runs' common rate (grey) and, for a run sampled faster, at its "
+                 "own rate (black), each with its Whittle fit of A f^-beta + C over its band "
+                 "(red, blue) where one could be made.")
 
 
 def fig4_contacts(comp, folder) -> Figure:
