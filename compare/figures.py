@@ -123,11 +123,14 @@ def fig1_snapshot(comp, folder) -> Figure:
         ax.add_patch(plt.Circle((px * 100, py * 100), pr * 100, color="tab:red", zorder=3))
         ax.set_xlim((px - half) * 100, (px + half) * 100)
         top = max(float(s.get("surface_y_m", py)), py + pr) * 100 + 2
-        ax.set_ylim(top - 2 * half * 100, top)
+        bottom = max(top - 2 * half * 100, -0.5)  # no empty box below the floor
+        ax.set_ylim(bottom, top)
+        ratio = (top - bottom) / (2 * half * 100)
         ax.set_aspect("equal")
         ax.set_title(f"{snaps[k][0]:.3g} s", fontsize=9)
         ax.set_xticks([])
         ax.set_yticks([])
+    fig.set_size_inches(3.2 * len(picks), 3.2 * ratio + 0.8)
     fig.suptitle(f"{ra.name}: v0 = {ra.run.v0_m_s * 100:.0f} cm/s; shading: sum of normal "
                  "forces on each grain", fontsize=9)
     return _save(fig, Path(folder), "fig1",
