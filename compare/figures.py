@@ -268,9 +268,15 @@ def fig4_contacts(comp, folder) -> Figure:
     c = ra.run.contacts()
     d = ra.run.trajectory.data
     fig, ax = plt.subplots(figsize=(6, 4))
+    # every record time of the window; a grain absent from a record is not touching: 0 N
+    times = np.unique(c["t_s"].to_numpy())
+    depth = np.interp(times, d["t_s"], d["y_m"]) * 100
     for _grain, sub in c.groupby("grain"):
-        y = np.interp(sub["t_s"], d["t_s"], d["y_m"]) * 100
-        ax.plot(y, sub["fy_N"], lw=1)
+        k = np.searchsorted(times, sub["t_s"].to_numpy())
+        f = np.zeros(times.size)
+        f[k] = sub["fy_N"].to_numpy()
+        span = slice(max(k.min() - 1, 0), min(k.max() + 2, times.size))  # from 0 back to 0
+        ax.plot(depth[span], f[span], lw=1)
     ax.set_xlabel("projectile depth y (cm)")
     ax.set_ylabel("vertical force of one grain (N)")
     lo, hi = c["t_s"].min(), c["t_s"].max()
@@ -278,7 +284,8 @@ def fig4_contacts(comp, folder) -> Figure:
                  fontsize=9)
     return _save(fig, Path(folder), "fig4",
                  f"Fig. 4: vertical force of every grain in contact with the projectile, run "
-                 f"{ra.name}, {lo:.3f}-{hi:.3f} s; one line per grain.")
+                 f"{ra.name}, {lo:.3f}-{hi:.3f} s; one line per grain, zero while it does "
+                 "not touch the projectile.")
 
 
 def fig5_distributions(comp, folder) -> Figure:
