@@ -70,16 +70,22 @@ def _fmt(x, digits=3) -> str:
         return "-"
     if x == 0:
         return "0"
+    if 10**digits <= abs(x) < 1e7:  # 102, not 1e+02: whole numbers in full
+        return f"{x:.0f}"
     return f"{x:.{digits}g}"
 
 
 def _pm(v, e, digits=3, scale=1.0) -> str:
+    """``v +- e``: the error to two significant digits, the value to the same place."""
     if v is None or not np.isfinite(v):
         return "-"
-    s = _fmt(v * scale, digits)
-    if e is not None and np.isfinite(e):
-        s += f" &plusmn; {_fmt(e * scale, 2)}"
-    return s
+    if e is None or not np.isfinite(e):
+        return _fmt(v * scale, digits)
+    v, e = v * scale, e * scale
+    if e > 0 and 1e-6 <= abs(e) < 1e7 and abs(v) < 1e7:
+        decimals = max(0, 1 - math.floor(math.log10(e)))
+        return f"{v:.{decimals}f} &plusmn; {e:.{decimals}f}"
+    return f"{_fmt(v, digits)} &plusmn; {_fmt(e, 2)}"
 
 
 def _table(head, rows) -> str:
