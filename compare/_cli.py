@@ -38,6 +38,9 @@ def _add_analysis_options(p: argparse.ArgumentParser) -> None:
                         "(default: the paper's 0.02 0.05 0.12 0.20 s where runs have them)")
     g.add_argument("--no-force-laws", dest="force_laws", action="store_false",
                    help="skip the Katsuragi-Durian and Poncelet fits")
+    g.add_argument("--projectile-mass-g", type=float, default=None, metavar="G",
+                   help="the projectile's mass, g, for trajectories whose sidecar has none "
+                        "(tracked footage): gives their force on the projectile, m (g - a)")
     p.add_argument("--no-progress", dest="progress", action="store_false", default=None,
                    help="no progress bar")
 
@@ -48,6 +51,8 @@ def _options(args) -> dict:
         "spectrum_quantity": args.spectrum_quantity, "rate_hz": args.rate_hz,
         "band_hz": tuple(args.band_hz) if args.band_hz else None,
         "force_times_s": args.force_times_s, "force_laws": args.force_laws,
+        "projectile_mass_kg": (args.projectile_mass_g / 1000.0
+                               if args.projectile_mass_g is not None else None),
         "progress": args.progress,
     }
 

@@ -21,7 +21,7 @@ from compare import fits, forces, spectra
 from compare._result import FitResult
 from compare._runs import Run, load_inputs, on_surface_clock
 from compare.regimes import PAPER_COLLAPSE_S, PAPER_IMPACT_END_S, Regimes, find_regimes
-from compare.schema import tool_version
+from compare.schema import Trajectory, tool_version
 from granimpact._io import atomic_path, write_json
 from granimpact.errors import InputError
 
@@ -369,10 +369,32 @@ def analyse_forces(runs: list[Run], *, times_s=None, tol_s: float = 2e-3,
                          penetration_times_s=pen_times)
 
 
+def _with_mass(run: Run, mass_kg) -> Run:
+    """The run with ``projectile_mass_kg`` in its sidecar if it had none."""
+    try:
+        mass_kg = float(mass_kg)
+    except (TypeError, ValueError):
+        raise InputError(f"`projectile_mass_kg` must be a number of kg, got {mass_kg!r}; the "
+                         "paper's projectile is 0.0322 kg.") from None
+    if not (math.isfinite(mass_kg) and 1e-5 < mass_kg < 100):
+        raise InputError(f"`projectile_mass_kg` = {mass_kg:g} kg is not a projectile's mass; "
+                         "give it in kg (the paper's is 0.0322 kg, i.e. --projectile-mass-g "
+                         "32.2).")
+    meta = run.trajectory.meta
+    if meta.get("projectile_mass_kg"):
+        return dataclasses.replace(run, trajectory=Trajectory(
+            data=run.trajectory.data, meta={**meta, "projectile_mass_source": "the run's own"},
+            name=run.trajectory.name))
+    return dataclasses.replace(run, trajectory=Trajectory(
+        data=run.trajectory.data,
+        meta={**meta, "projectile_mass_kg": mass_kg, "projectile_mass_source": "given"},
+        name=run.trajectory.name))
+
+
 def analyse(inputs, *, impact_end_s=PAPER_IMPACT_END_S, collapse_s=PAPER_COLLAPSE_S,
             spectrum_quantity: str = "a_from_y", rate_hz: float | None = None, band_hz=None,
-            force_times_s=None, force_laws: bool = True, progress: bool | None = None
-            ) -> Comparison:
+            force_times_s=None, force_laws: bool = True, projectile_mass_kg: float | None = None,
+            progress: bool | None = None) -> Comparison:
     """Analyse trajectories and simulation runs side by side.
 
     Parameters
@@ -393,6 +415,11 @@ def analyse(inputs, *, impact_end_s=PAPER_IMPACT_END_S, collapse_s=PAPER_COLLAPS
         Times of P(F, t). Default: the paper's, for runs that have them.
     force_laws : bool, keyword-only
         Fit Katsuragi-Durian and Poncelet laws.
+    projectile_mass_kg : float, optional, keyword-only
+        The projectile's mass, for runs whose sidecar does not state one (a
+        camera measures no mass): their force on the projectile is then
+        ``m (g - a)``, for the mean force and Fig. 3. A run that states its
+        mass keeps it. Recorded per run as ``projectile_mass_source``.
     progress : bool, optional, keyword-only
         Progress bar on stderr; default when stderr is a terminal.
 
@@ -414,6 +441,8 @@ def analyse(inputs, *, impact_end_s=PAPER_IMPACT_END_S, collapse_s=PAPER_COLLAPS
             + (load_inputs(paths) if paths else []))
     if not runs:
         raise InputError("empty selection: no trajectory or run folder was given.")
+    if projectile_mass_kg is not None:
+        runs = [_with_mass(r, projectile_mass_kg) for r in runs]
     rate = _spectrum_rate(runs, rate_hz)
     import sys
 
@@ -440,7 +469,8 @@ def analyse(inputs, *, impact_end_s=PAPER_IMPACT_END_S, collapse_s=PAPER_COLLAPS
                 "spectrum_quantity": spectrum_quantity, "spectrum_rate_hz": rate,
                 "band_hz": list(band_hz) if band_hz is not None else None,
                 "force_times_s": list(force_times_s) if force_times_s is not None else None,
-                "force_laws": force_laws, "g_m_s2": fits.G_M_S2}
+                "force_laws": force_laws, "g_m_s2": fits.G_M_S2,
+                "projectile_mass_kg": projectile_mass_kg}
     return Comparison(done, alpha, by_source, depth, fa, settings)
 
 

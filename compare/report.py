@@ -302,8 +302,14 @@ def render_html(comp: Comparison, *, title: str = "Projectile impact: data again
                 ) -> str:
     """The report page for a :class:`~compare.analysis.Comparison` with figures drawn."""
     s = comp.settings
+    def mass(r):
+        if r.run.meta.get("projectile_mass_source") != "given":
+            return ""
+        return f", projectile mass {r.run.meta['projectile_mass_kg'] * 1e3:.4g} g given"
+
     inputs = "".join(f"<li>{_e(r.name)} ({_e(r.run.source)}, v0 = {r.run.v0_m_s * 100:.1f} "
-                     f"cm/s): <code>{_e(r.run.path)}</code></li>" for r in comp.runs)
+                     f"cm/s{_e(mass(r))}): <code>{_e(r.run.path)}</code></li>"
+                     for r in comp.runs)
     when = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     win = (f"{_fmt(s['impact_end_s']) if s['impact_end_s'] is not None else 'detected'}"
            f"&ndash;{_fmt(s['collapse_s']) if s['collapse_s'] is not None else 'detected'} s")

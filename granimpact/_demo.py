@@ -61,8 +61,14 @@ def demo(out="demo-out", *, preset: str = "paper", duration_s: float = 0.2,
     say(f"2/2 simulating the paper's model at that v0 ({preset} preset, {duration_s:g} s), "
         "then fits and report")
     times = tuple(t for t in snapshot_times_s if t <= duration_s)
+    # the sample films the paper's projectile, whose mass the camera cannot see: give it,
+    # so that the experiment's force on the projectile, m (g - a), is reported too
+    from simulate import get_preset
+
+    mass_kg = get_preset(preset).projectile.mass_kg
     page = write_report([traj], simulate=True, out=out / "report", preset=preset,
-                        duration_s=duration_s, snapshot_times_s=times, progress=progress)
+                        duration_s=duration_s, snapshot_times_s=times, progress=progress,
+                        projectile_mass_kg=mass_kg)
     steps.append({"step": "simulate+compare+report", "preset": preset,
                   "duration_s": duration_s, "output": str(page)})
     manifest = {"ran": "footage -> trajectory -> matched simulation -> fits -> report",
