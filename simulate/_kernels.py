@@ -251,40 +251,39 @@ def pair_forces(x, y, vx, vy, w, r, m, n, pstart, pj, pslot, k, gn, gs, mu, sym,
     pairs; each pair's force on ``i`` and torque on ``j`` go to ``j``'s slot
     ``pslot[p]`` of ``spx``, ``spy``, ``spt`` (``j`` feels ``-spx``, ``-spy``).
     """
+    # the row is inlined with the law fixed, so the paper's law carries no spring code
     if kt > 0.0:
         for i in prange(n):
-            a = 0.0
-            b = 0.0
-            c = 0.0
-            for p in range(pstart[i], pstart[i + 1]):
-                f = _body_pair(i, pj[p], x, y, vx, vy, w, r, m, k, gn, gs, mu, sym, ph[p], kt,
-                               dth)[1]
-                a, b, c = _store_pair(pslot[p], f, a, b, c, spx, spy, spt)
-                ph[p] = f[6]
-            fx[i] = a
-            fy[i] = b
-            tq[i] = c
-    else:  # the paper's law: no springs touched, the branch taken once
+            _pair_row(i, x, y, vx, vy, w, r, m, pstart, pj, pslot, k, gn, gs, mu, sym, kt, dth,
+                      True, ph, fx, fy, tq, spx, spy, spt)
+    else:
         for i in prange(n):
-            a = 0.0
-            b = 0.0
-            c = 0.0
-            for p in range(pstart[i], pstart[i + 1]):
-                f = _body_pair(i, pj[p], x, y, vx, vy, w, r, m, k, gn, gs, mu, sym, 0.0, 0.0,
-                               0.0)[1]
-                a, b, c = _store_pair(pslot[p], f, a, b, c, spx, spy, spt)
-            fx[i] = a
-            fy[i] = b
-            tq[i] = c
+            _pair_row(i, x, y, vx, vy, w, r, m, pstart, pj, pslot, k, gn, gs, mu, sym, 0.0, 0.0,
+                      False, ph, fx, fy, tq, spx, spy, spt)
 
 
 @njit(inline="always", **JIT)
-def _store_pair(slot, f, a, b, c, spx, spy, spt):
-    """Add a pair's force and torque to its first grain's sums; the reaction to the slot."""
-    spx[slot] = f[0]
-    spy[slot] = f[1]
-    spt[slot] = f[5] * f[3]
-    return a + f[0], b + f[1], c + f[4] * f[3]
+def _pair_row(i, x, y, vx, vy, w, r, m, pstart, pj, pslot, k, gn, gs, mu, sym, kt, dth, spring,
+              ph, fx, fy, tq, spx, spy, spt):
+    """Grain ``i``'s row of :func:`pair_forces`; ``spring`` reads and writes ``ph``."""
+    a = 0.0
+    b = 0.0
+    c = 0.0
+    for p in range(pstart[i], pstart[i + 1]):
+        f = _body_pair(i, pj[p], x, y, vx, vy, w, r, m, k, gn, gs, mu, sym,
+                       ph[p] if spring else 0.0, kt, dth)[1]
+        slot = pslot[p]
+        spx[slot] = f[0]
+        spy[slot] = f[1]
+        spt[slot] = f[5] * f[3]
+        a += f[0]
+        b += f[1]
+        c += f[4] * f[3]
+        if spring:
+            ph[p] = f[6]
+    fx[i] = a
+    fy[i] = b
+    tq[i] = c
 
 
 @njit(inline="always", **JIT)
@@ -303,38 +302,20 @@ def _walls(i, xi, yi, vxi, vyi, wi, ri, mi, width, k, gn, gs, mu, sym, kt, dth, 
     fx = 0.0
     fy = 0.0
     tq = 0.0
-    if kt > 0.0:
-        for c in range(3):
-            dx, dy = _wall_dist(WALL_LEFT - c, xi, yi, width)
-            if dx * dx + dy * dy >= ri * ri:
-                wh[i, c] = 0.0
-                continue
-            f = pair_force(dx, dy, vxi, vyi, wi, ri, 0.0, 0.0, mi, k, gn, gs, mu, sym,
-                           wh[i, c], kt, dth)
-            fx += f[0]
-            fy += f[1]
-            tq += f[4] * f[3]
+    spring = kt > 0.0
+    for c in range(3):
+        dx, dy = _wall_dist(WALL_LEFT - c, xi, yi, width)
+        if dx * dx + dy * dy >= ri * ri:
+            if spring:
+                wh[i, c] = 0.0  # an open contact forgets its spring
+            continue
+        f = pair_force(dx, dy, vxi, vyi, wi, ri, 0.0, 0.0, mi, k, gn, gs, mu, sym,
+                       wh[i, c] if spring else 0.0, kt, dth)
+        fx += f[0]
+        fy += f[1]
+        tq += f[4] * f[3]
+        if spring:
             wh[i, c] = f[6]
-        return fx, fy, tq
-    # the paper's law: one comparison per wall for a grain away from it
-    if xi < ri:
-        f = pair_force(-xi, 0.0, vxi, vyi, wi, ri, 0.0, 0.0, mi, k, gn, gs, mu, sym, 0.0, 0.0,
-                       0.0)
-        fx += f[0]
-        fy += f[1]
-        tq += f[4] * f[3]
-    if width - xi < ri:
-        f = pair_force(width - xi, 0.0, vxi, vyi, wi, ri, 0.0, 0.0, mi, k, gn, gs, mu, sym, 0.0,
-                       0.0, 0.0)
-        fx += f[0]
-        fy += f[1]
-        tq += f[4] * f[3]
-    if yi < ri:
-        f = pair_force(0.0, -yi, vxi, vyi, wi, ri, 0.0, 0.0, mi, k, gn, gs, mu, sym, 0.0, 0.0,
-                       0.0)
-        fx += f[0]
-        fy += f[1]
-        tq += f[4] * f[3]
     return fx, fy, tq
 
 
