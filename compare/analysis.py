@@ -21,7 +21,7 @@ from compare import fits, forces, spectra
 from compare._result import FitResult
 from compare._runs import Run, load_inputs, on_surface_clock
 from compare.regimes import PAPER_COLLAPSE_S, PAPER_IMPACT_END_S, Regimes, find_regimes
-from compare.schema import Trajectory, tool_version
+from compare.schema import tool_version
 from granimpact._io import atomic_path, write_json
 from granimpact.errors import InputError
 
@@ -380,15 +380,12 @@ def _with_mass(run: Run, mass_kg) -> Run:
         raise InputError(f"`projectile_mass_kg` = {mass_kg:g} kg is not a projectile's mass; "
                          "give it in kg (the paper's is 0.0322 kg, i.e. --projectile-mass-g "
                          "32.2).")
-    meta = run.trajectory.meta
+    meta = dict(run.trajectory.meta)
     if meta.get("projectile_mass_kg"):
-        return dataclasses.replace(run, trajectory=Trajectory(
-            data=run.trajectory.data, meta={**meta, "projectile_mass_source": "the run's own"},
-            name=run.trajectory.name))
-    return dataclasses.replace(run, trajectory=Trajectory(
-        data=run.trajectory.data,
-        meta={**meta, "projectile_mass_kg": mass_kg, "projectile_mass_source": "given"},
-        name=run.trajectory.name))
+        meta["projectile_mass_source"] = "the run's own"
+    else:
+        meta.update(projectile_mass_kg=mass_kg, projectile_mass_source="given")
+    return dataclasses.replace(run, trajectory=dataclasses.replace(run.trajectory, meta=meta))
 
 
 def analyse(inputs, *, impact_end_s=PAPER_IMPACT_END_S, collapse_s=PAPER_COLLAPSE_S,

@@ -48,22 +48,25 @@ def _write(tmp_path, name, data, meta):
     return path
 
 
+def _refused(fn, *args, **kwargs) -> str:
+    """The one-line message with which ``fn(*args, **kwargs)`` refuses its input."""
+    with pytest.raises(InputError) as exc:
+        fn(*args, **kwargs)
+    return _one_line(exc)
+
+
 def test_schema_violation_names_file_and_column(tmp_path):
     d = synthetic_trajectory(1.0, rate_hz=1000).data.drop(columns=["F_N"])
     d = d.rename(columns={"y_m": "y_cm"})
     path = _write(tmp_path, "bad", d, {"source": "tracking", "v0_m_s": 1.0})
-    with pytest.raises(InputError) as exc:
-        load_inputs([path])
-    msg = _one_line(exc)
+    msg = _refused(load_inputs, [path])
     assert "bad.csv" in msg and "y_cm" in msg
 
 
 def test_v0_in_cm_per_s_is_caught(tmp_path):
     d = synthetic_trajectory(2.38, rate_hz=1000).data
     path = _write(tmp_path, "cms", d, {"source": "simulation", "v0_m_s": 238.0})
-    with pytest.raises(InputError) as exc:
-        load_inputs([path])
-    msg = _one_line(exc)
+    msg = _refused(load_inputs, [path])
     assert "cms.csv" in msg and "cm/s" in msg
 
 
@@ -71,9 +74,7 @@ def test_mixed_units_table_in_cm_per_s(tmp_path):
     d = synthetic_trajectory(2.38, rate_hz=1000).data
     d["v_m_s"] *= 100  # the velocity column written in cm/s, the sidecar in m/s
     path = _write(tmp_path, "mixed", d, {"source": "simulation", "v0_m_s": 2.38})
-    with pytest.raises(InputError) as exc:
-        load_inputs([path])
-    msg = _one_line(exc)
+    msg = _refused(load_inputs, [path])
     assert "mixed.csv" in msg and "mixed units" in msg
 
 
@@ -81,31 +82,21 @@ def test_depth_in_mm_is_caught(tmp_path):
     d = synthetic_trajectory(2.38, rate_hz=1000).data
     d["y_m"] *= 1000
     path = _write(tmp_path, "mm", d, {"source": "simulation", "v0_m_s": 2.38})
-    with pytest.raises(InputError) as exc:
-        load_inputs([path])
-    assert "y_m" in _one_line(exc)
+    assert "y_m" in _refused(load_inputs, [path])
 
 
 def test_missing_sidecar(tmp_path):
     d = synthetic_trajectory(1.0, rate_hz=1000).data
     d.to_csv(tmp_path / "lonely.csv", index=False)
-    with pytest.raises(InputError) as exc:
-        load_inputs([tmp_path / "lonely.csv"])
-    assert "lonely.json" in _one_line(exc)
+    assert "lonely.json" in _refused(load_inputs, [tmp_path / "lonely.csv"])
 
 
 def test_empty_selection(tmp_path):
-    with pytest.raises(InputError) as exc:
-        load_inputs([])
-    assert "empty selection" in _one_line(exc)
+    assert "empty selection" in _refused(load_inputs, [])
     (tmp_path / "nothing").mkdir()
-    with pytest.raises(InputError) as exc:
-        load_inputs([tmp_path / "nothing"])
-    msg = _one_line(exc)
+    msg = _refused(load_inputs, [tmp_path / "nothing"])
     assert "empty selection" in msg and "nothing" in msg
-    with pytest.raises(InputError) as exc:
-        force_distribution([])
-    assert "empty selection" in _one_line(exc)
+    assert "empty selection" in _refused(force_distribution, [])
 
 
 def test_snapshot_missing_key(tmp_path):
@@ -115,9 +106,7 @@ def test_snapshot_missing_key(tmp_path):
     with np.load(f) as z:
         data = {k: z[k] for k in z.files if k != "contact_fn_N"}
     np.savez(f, **data)
-    with pytest.raises(InputError) as exc:
-        read_snapshot(f)
-    msg = _one_line(exc)
+    msg = _refused(read_snapshot, f)
     assert "snap_0000.npz" in msg and "contact_fn_N" in msg
 
 
@@ -125,18 +114,14 @@ def test_listed_snapshot_missing(tmp_path):
     run = write_synthetic_run(tmp_path / "run", 1.0, snapshot_times_s=(0.05,), contacts=False,
                               t_end_s=0.06, n_in=50)
     (run / "snapshots" / "snap_0000.npz").unlink()
-    with pytest.raises(InputError) as exc:
-        read_run(run)
-    assert "snap_0000.npz" in _one_line(exc)
+    assert "snap_0000.npz" in _refused(read_run, run)
 
 
 def test_run_without_snapshots_asked_for_forces(tmp_path):
     run = write_synthetic_run(tmp_path / "nosnap", 1.0, snapshot_times_s=(), contacts=False,
                               t_end_s=0.2)
     runs = load_inputs([run])
-    with pytest.raises(InputError) as exc:
-        analyse_forces(runs, times_s=[0.05])
-    msg = _one_line(exc)
+    msg = _refused(analyse_forces, runs, times_s=[0.05])
     assert "nosnap" in msg and "no snapshots" in msg
     # Not asked for: the force analysis is false with the reason, no error.
     fa = analyse_forces(runs)
@@ -144,25 +129,19 @@ def test_run_without_snapshots_asked_for_forces(tmp_path):
     # Only trajectory CSVs: asking is an empty selection.
     traj = synthetic_trajectory(1.0, rate_hz=1000)
     csv, _ = write_trajectory(tmp_path / "t.csv", traj.data, traj.meta)
-    with pytest.raises(InputError) as exc:
-        analyse_forces(load_inputs([csv]), times_s=[0.05])
-    assert "empty selection" in _one_line(exc)
+    assert "empty selection" in _refused(analyse_forces, load_inputs([csv]), times_s=[0.05])
 
 
 def test_snapshot_far_from_requested_time(sim_runs):
     run = read_run(sim_runs[0])
-    with pytest.raises(InputError) as exc:
-        run.snapshot_near(0.08)
-    msg = _one_line(exc)
+    msg = _refused(run.snapshot_near, 0.08)
     assert "0.08" in msg and "0.05" in msg
 
 
 def test_unreadable_csv(tmp_path):
     (tmp_path / "junk.csv").write_bytes(b"\xff\xfe\x00garbage")
     (tmp_path / "junk.json").write_text(json.dumps({"source": "tracking", "v0_m_s": 1.0}))
-    with pytest.raises(InputError) as exc:
-        load_inputs([tmp_path / "junk.csv"])
-    assert "junk.csv" in _one_line(exc)
+    assert "junk.csv" in _refused(load_inputs, [tmp_path / "junk.csv"])
 
 
 def test_duplicate_names_are_made_unique(tmp_path):

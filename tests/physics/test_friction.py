@@ -2,24 +2,20 @@
 
 import numpy as np
 import pytest
+from _floor import G, R, lever, on_floor
 
-from simulate import ContactModel, Simulation
+from simulate import ContactModel
 
-R, M, G = 0.228e-2, 0.049e-3, 9.81
 MU = 0.28
 
 
-def _on_floor(vx=0.0, omega=0.0):
-    # resting on the floor at its equilibrium overlap m g / k
-    model = ContactModel()
-    y = R - M * G / model.k_N_per_m
-    return Simulation([0.5], [y], [R], [M], vx=[vx], omega=[omega], width_m=1.0, model=model,
-                      dt_s=1e-6)
-
-
-def test_sliding_disk_decelerates_at_mu_g_then_rolls():
+@pytest.mark.parametrize("tangential", ["viscous", "spring"])
+def test_sliding_disk_decelerates_at_mu_g_then_rolls(tangential):
+    # the same with the paper's viscous law and with the tangential spring: both are
+    # capped by Coulomb's mu |F_n| while the disk slides
+    model = ContactModel(tangential=tangential)
     v0 = 0.5
-    sim = _on_floor(vx=v0)
+    sim = on_floor(model, vx=v0)
     sim.advance(2000)  # let the normal contact settle (damped quickly)
     t, v = [], []
     for _ in range(30):
@@ -36,12 +32,14 @@ def test_sliding_disk_decelerates_at_mu_g_then_rolls():
     # point is conserved, so v_final = v0 m R^2 / (m R^2 + I) = 2/3 v0 (I = m R^2 / 2)
     sim.advance(60_000)
     assert sim.vx[0] == pytest.approx(2 / 3 * v0, rel=2e-3)
-    assert abs(sim.vx[0] + sim.omega[0] * R) < 1e-3  # rolling without slip
+    # rolling without slip at the contact point; with the spring exactly, not nearly
+    slip = abs(sim.vx[0] + sim.omega[0] * lever(model))
+    assert slip < (1e-9 if tangential == "spring" else 1e-3)
 
 
 def test_spinning_disk_accelerates_at_mu_g():
     w0 = -200.0  # clockwise: the contact point moves backwards, friction pushes forward
-    sim = _on_floor(omega=w0)
+    sim = on_floor(omega=w0)
     sim.advance(2000)
     t0, v0, w_start = sim.t_s, sim.vx[0], sim.omega[0]
     sim.advance(20000)

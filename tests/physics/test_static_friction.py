@@ -1,9 +1,9 @@
 """The tangential spring (Cundall-Strack, ``ContactModel(tangential="spring")``).
 
 Analytic cases: a disk held by a stuck contact oscillates tangentially at the
-frequency of the spring and the disk's tangential inertia; a disk pushed past
-the Coulomb cap slides at mu g exactly as with the paper's viscous law; energy
-counts the springs. Numerics: a spring survives neighbour-list rebuilds, so
+frequency of the spring and the disk's tangential inertia, where the viscous law
+lets the slip decay; energy counts the springs (sliding at mu g with either law
+is in test_friction.py). Numerics: a spring survives neighbour-list rebuilds, so
 results do not depend on the skin.
 """
 
@@ -11,17 +11,11 @@ import math
 
 import numpy as np
 import pytest
+from _floor import M, R, lever, on_floor
 
 from simulate import ContactModel, Simulation
 
-R, M, G = 0.228e-2, 0.049e-3, 9.81
 SPRING = ContactModel(tangential="spring")
-
-
-def _on_floor(model, vx=0.0, omega=0.0, g=G):
-    y = R - M * g / model.k_N_per_m  # resting at the equilibrium overlap m g / k
-    return Simulation([0.5], [y], [R], [M], vx=[vx], omega=[omega], width_m=1.0, model=model,
-                      g_m_s2=g, dt_s=1e-6)
 
 
 def test_stuck_contact_oscillates_at_the_tangential_frequency():
@@ -30,15 +24,14 @@ def test_stuck_contact_oscillates_at_the_tangential_frequency():
     # 1/m_t = 1/m + l^2/I (l = R - delta/2 the lever arm, I = m R^2 / 2)
     model = ContactModel(tangential="spring", gamma_n_per_s=0.0, gamma_s_per_s=0.0, mu=100.0)
     v0 = 1e-3
-    sim = _on_floor(model, vx=v0)
-    delta = M * G / model.k_N_per_m
-    lever = R - delta / 2
-    omega_t = math.sqrt(model.kt_N_per_m * (1 / M + lever**2 / (0.5 * M * R**2)))
+    sim = on_floor(model, vx=v0)
+    arm = lever(model)
+    omega_t = math.sqrt(model.kt_N_per_m * (1 / M + arm**2 / (0.5 * M * R**2)))
     t, slip = [], []
     for _ in range(400):
         sim.advance(5)
         t.append(sim.t_s)
-        slip.append(sim.vx[0] + sim.omega[0] * lever)
+        slip.append(sim.vx[0] + sim.omega[0] * arm)
     t, slip = np.array(t), np.array(slip)
     assert np.allclose(slip, v0 * np.cos(omega_t * t), atol=2e-3 * v0)
     # the spring holds the contact: what is stretched is the slip integrated
@@ -54,39 +47,18 @@ def test_viscous_law_has_no_static_friction():
     # at the viscous rate 3 gamma_s (for a disk on a wall) and never comes back
     model = ContactModel(gamma_n_per_s=0.0, mu=100.0)
     v0 = 1e-3
-    sim = _on_floor(model, vx=v0)
-    lever = R - M * G / model.k_N_per_m / 2
-    rate = model.gamma_s_per_s * (1 + lever**2 / (0.5 * R**2))
+    sim = on_floor(model, vx=v0)
+    arm = lever(model)
+    rate = model.gamma_s_per_s * (1 + arm**2 / (0.5 * R**2))
     slip = []
     for _ in range(40):
         sim.advance(5)
-        slip.append(sim.vx[0] + sim.omega[0] * lever)
+        slip.append(sim.vx[0] + sim.omega[0] * arm)
     slip = np.array(slip)
     assert np.all(slip > 0) and np.all(np.diff(slip) < 0)  # no oscillation, no sticking
     # exp(-rate t) to the integrator's O(rate dt) per step (rate dt = 0.024)
     assert slip[9] == pytest.approx(v0 * math.exp(-rate * 50e-6), rel=3e-2)
     assert sim.springs().size == 0
-
-
-@pytest.mark.parametrize("model", [SPRING, ContactModel()], ids=["spring", "viscous"])
-def test_sliding_disk_decelerates_at_mu_g_with_either_law(model):
-    v0 = 0.5
-    sim = _on_floor(model, vx=v0)
-    sim.advance(2000)
-    t, v = [], []
-    for _ in range(20):
-        sim.advance(1000)
-        t.append(sim.t_s)
-        v.append(sim.vx[0])
-    a = np.polyfit(t, v, 1)[0]
-    assert -a == pytest.approx(model.mu * G, rel=1e-3)
-    sim.advance(60_000)
-    # then it rolls at 2/3 v0 (angular momentum about the contact point is conserved);
-    # with the spring the slip is zero, not just small
-    assert sim.vx[0] == pytest.approx(2 / 3 * v0, rel=2e-3)
-    lever = R - M * G / model.k_N_per_m / 2  # the contact point: mid-overlap
-    slip = abs(sim.vx[0] + sim.omega[0] * lever)
-    assert slip < (1e-9 if model.tangential == "spring" else 1e-3)
 
 
 def _heap(n, seed):
@@ -106,7 +78,7 @@ def test_energy_with_a_spring_is_conserved_without_damping():
     # Without damping and below the cap, kinetic + rotational + k delta^2/2 +
     # kt xi^2/2 + potential is constant over 1e5 steps.
     model = ContactModel(tangential="spring", gamma_n_per_s=0.0, gamma_s_per_s=0.0, mu=100.0)
-    sim = _on_floor(model, vx=2e-3, omega=0.3)
+    sim = on_floor(model, vx=2e-3, omega=0.3)
 
     def parts():
         e = sim.energy()
