@@ -26,6 +26,11 @@ order, then the projectile, walls and gravity. No two threads write the same
 element and no sum depends on how the work was split: results are identical
 for any number of threads.
 
+The hot loops index with the partner and slot numbers they read from the
+lists cast to unsigned (``np.uint64``): numba then omits the negative-index
+wraparound it otherwise adds to every such gather, which is about a tenth
+of a step (docs/benchmarks.md). The lists themselves stay ``int64``.
+
 A list that outgrows its array is reported (the true count is returned) and
 reallocated by the caller, never silently truncated.
 
@@ -132,9 +137,10 @@ def _scan(x, y, r, n, skin, scratch, cnt):
                     j = order[s]
                     if j <= i:
                         continue
-                    dx = x[j] - xi
-                    dy = y[j] - yi
-                    cut = ri + r[j]
+                    u = np.uint64(j)
+                    dx = x[u] - xi
+                    dy = y[u] - yi
+                    cut = ri + r[u]
                     if dx * dx + dy * dy < cut * cut:
                         if c_ < cap:
                             scratch[i, c_] = j
@@ -270,9 +276,9 @@ def _pair_row(i, x, y, vx, vy, w, r, m, pstart, pj, pslot, k, gn, gs, mu, sym, k
     b = 0.0
     c = 0.0
     for p in range(pstart[i], pstart[i + 1]):
-        f = _body_pair(i, pj[p], x, y, vx, vy, w, r, m, k, gn, gs, mu, sym,
+        f = _body_pair(i, np.uint64(pj[p]), x, y, vx, vy, w, r, m, k, gn, gs, mu, sym,
                        ph[p] if spring else 0.0, kt, dth)[1]
-        slot = pslot[p]
+        slot = np.uint64(pslot[p])
         spx[slot] = f[0]
         spy[slot] = f[1]
         spt[slot] = f[5] * f[3]
@@ -409,7 +415,7 @@ def sum_kick_drift(x, y, vx, vy, w, r, m, inv_m, inv_i, n, mstart, spx, spy, spt
         fxi = fx[i]
         fyi = fy[i]
         tqi = tq[i]
-        for s in range(mstart[i], mstart[i + 1]):
+        for s in range(np.uint64(mstart[i]), np.uint64(mstart[i + 1])):
             fxi -= spx[s]
             fyi -= spy[s]
             tqi += spt[s]
