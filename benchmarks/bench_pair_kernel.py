@@ -217,7 +217,7 @@ def main(argv=None) -> int:
                      dt_s=1e-6)
     sim.advance(10)
     n = sim.n_grains
-    _, _, pstart, pj, _, _, pslot, spx, spy, spt, ph = sim._L
+    _, _, pstart, pj, _, _, pslot, spx, spy, spt, ph, _ = sim._L
     md = sim.model
     k, gn, gs, mu = md.k_N_per_m, md.gamma_n_per_s, md.gamma_s_per_s, md.mu
     n_pairs = int(pstart[n])

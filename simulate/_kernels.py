@@ -21,8 +21,9 @@ Every pair force is computed once, by a loop that threads share by grain:
 grain ``i`` sums its own pairs into ``fx[i]`` (in the order of its row) and
 writes each pair's reaction into the partner's slot, ``spx[pslot[p]]``, the
 slots of grain ``j`` lying at ``mstart[j] .. mstart[j + 1] - 1`` in the order
-of ``mlist``. A second loop lets each grain add its partner slots, in that
-order, then the projectile, walls and gravity. No two threads write the same
+of ``mlist`` (``sown[s]`` is the grain of slot ``s``). A flat loop over the
+slots then lets each grain add its partner slots, in that order, and a loop
+over the grains adds the projectile, walls and gravity. No two threads write the same
 element and no sum depends on how the work was split: results are identical
 for any number of threads.
 
@@ -60,6 +61,9 @@ from simulate.contact import pair_force
 JIT = dict(cache=True, nogil=True, error_model="numpy", boundscheck=False)
 
 WALL_LEFT, WALL_RIGHT, FLOOR = -1, -2, -3
+
+#: Stretches of grains the flat loops over partner slots are cut into.
+_STRETCHES = 16
 
 
 # --------------------------------------------------------------------------
@@ -122,7 +126,7 @@ def _scan(x, y, r, n, skin, scratch, cnt):
         rmax = max(rmax, r[i])
     cell = 2.0 * rmax + skin
     x0, y0, ncx, ncy, start, order = _cell_sort(x, y, n, cell)
-    cap = scratch.shape[1]
+    last = scratch.shape[1] - 1  # a longer row is counted, not stored (the caller grows it)
     for i in prange(n):
         xi = x[i]
         yi = y[i]
@@ -133,18 +137,16 @@ def _scan(x, y, r, n, skin, scratch, cnt):
         for gy in range(max(cy - 1, 0), min(cy + 2, ncy)):
             for gx in range(max(cx - 1, 0), min(cx + 2, ncx)):
                 c = gy * ncx + gx
-                for s in range(start[c], start[c + 1]):
+                for s in range(np.uint64(start[c]), np.uint64(start[c + 1])):
+                    # branch-free: whether j is a partner is unpredictable
                     j = order[s]
-                    if j <= i:
-                        continue
                     u = np.uint64(j)
                     dx = x[u] - xi
                     dy = y[u] - yi
                     cut = ri + r[u]
-                    if dx * dx + dy * dy < cut * cut:
-                        if c_ < cap:
-                            scratch[i, c_] = j
-                        c_ += 1
+                    if c_ <= last:  # predictable: false only once a row is full
+                        scratch[i, c_] = j  # kept only if counted
+                    c_ += (j > i) & (dx * dx + dy * dy < cut * cut)
         cnt[i] = c_
     worst = 0
     for i in range(n):
@@ -391,17 +393,36 @@ def projectile_forces(x, y, vx, vy, w, r, m, ip, qj, nq, width, walls, g,
 
 
 @njit(parallel=True, **JIT)
-def sum_kick_drift(x, y, vx, vy, w, r, m, inv_m, inv_i, n, mstart, spx, spy, spt,
+def partner_sums(n, mstart, sown, spx, spy, spt, fx, fy, tq):
+    """Each grain subtracts the reactions in its partner slots from its sums.
+
+    One flat pass over the slots (``sown[s]`` is slot ``s``'s grain), cut at
+    grain boundaries into ``_STRETCHES`` stretches that the threads share:
+    each grain's slots are added in order by one thread, whatever the number
+    of threads.
+    """
+    for t in prange(_STRETCHES):
+        a = np.uint64(mstart[t * n // _STRETCHES])
+        b = np.uint64(mstart[(t + 1) * n // _STRETCHES])
+        for s in range(a, b):
+            j = np.uint64(sown[s])
+            fx[j] -= spx[s]
+            fy[j] -= spy[s]
+            tq[j] += spt[s]
+
+
+@njit(parallel=True, **JIT)
+def sum_kick_drift(x, y, vx, vy, w, r, m, inv_m, inv_i, n,
                    qidx, qfx, qfy, qtb, has_q, width, walls, g, drag,
                    k, gn, gs, mu, sym, kt, dth, wh, fx, fy, tq, h, dt, xref, yref, lim2):
     """Each grain completes its forces, then ``v += h f/m`` and, if ``dt > 0``,
     ``x += dt v``. Returns how many grains are now more than ``sqrt(lim2)``
     from where the list was built.
 
-    Summation order per grain (fixed): its own pairs (already in ``fx``,
-    ``fy``, ``tq`` from :func:`pair_forces`), the pairs where it is the
-    partner (its slots, in ``mlist`` order), the projectile, the walls,
-    gravity and drag. ``drag`` (1/s) is a background drag ``-m drag v`` (bed
+    Summation order per grain (fixed): its own pairs and then the pairs
+    where it is the partner (already in ``fx``, ``fy``, ``tq`` from
+    :func:`pair_forces` and :func:`partner_sums`), the projectile, the
+    walls, gravity and drag. ``drag`` (1/s) is a background drag ``-m drag v`` (bed
     preparation only).
     """
     over = 0
@@ -415,18 +436,17 @@ def sum_kick_drift(x, y, vx, vy, w, r, m, inv_m, inv_i, n, mstart, spx, spy, spt
         fxi = fx[i]
         fyi = fy[i]
         tqi = tq[i]
-        for s in range(np.uint64(mstart[i]), np.uint64(mstart[i + 1])):
-            fxi -= spx[s]
-            fyi -= spy[s]
-            tqi += spt[s]
         if has_q:
             a = qidx[i]
             if a >= 0:
                 fxi += qfx[a]
                 fyi += qfy[a]
                 tqi += qtb[a]
-        if walls:
-            f = _walls(i, xi, yi, vxi, vyi, wi, r[i], mi, width, k, gn, gs, mu, sym, kt, dth,
+        ri = r[i]
+        # only a grain within a radius of a wall can touch it; with springs, every
+        # grain visits its walls, to forget the springs of contacts that opened
+        if walls and (kt > 0.0 or xi < ri or yi < ri or xi > width - ri):
+            f = _walls(i, xi, yi, vxi, vyi, wi, ri, mi, width, k, gn, gs, mu, sym, kt, dth,
                        wh)
             fxi += f[0]
             fyi += f[1]
@@ -490,7 +510,7 @@ def _rebuild(x, y, r, n, skin, L, xref, yref, stats, kt):
     With tangential springs (``kt > 0``) each pair of the new list takes its
     spring from the same pair in the old list (0 for a new pair).
     """
-    scratch, cnt, pstart, pj, mstart, mlist, pslot, spx, spy, spt, ph = L
+    scratch, cnt, pstart, pj, mstart, mlist, pslot, spx, spy, spt, ph, sown = L
     spring = kt > 0.0
     if spring:
         old_start = pstart.copy()
@@ -511,6 +531,7 @@ def _rebuild(x, y, r, n, skin, L, xref, yref, stats, kt):
             spy = np.empty(size)
             spt = np.empty(size)
             ph = np.zeros(size)
+            sown = np.empty(size, np.int64)
             stats[2] += 1
             continue
         break
@@ -530,7 +551,10 @@ def _rebuild(x, y, r, n, skin, L, xref, yref, stats, kt):
     stats[0] += 1
     for s in range(pstart[n]):  # each pair's slot among its partner's
         pslot[mlist[s]] = s
-    return scratch, cnt, pstart, pj, mstart, mlist, pslot, spx, spy, spt, ph
+    for j in range(n):  # and each slot's grain
+        for s in range(mstart[j], mstart[j + 1]):
+            sown[s] = j
+    return scratch, cnt, pstart, pj, mstart, mlist, pslot, spx, spy, spt, ph, sown
 
 
 @njit(**JIT)
@@ -574,7 +598,7 @@ def step_forces(x, y, vx, vy, w, r, m, inv_m, inv_i, n, ip, L, Q, nq, width, wal
     The projectile is not moved here. Returns (grains over the skin,
     projectile contacts, grains' fx on the projectile, fy on it).
     """
-    scratch, cnt, pstart, pj, mstart, mlist, pslot, spx, spy, spt, ph = L
+    scratch, cnt, pstart, pj, mstart, mlist, pslot, spx, spy, spt, ph, sown = L
     qj, qidx, qfx, qfy, qtb, qh = Q
     pair_forces(x, y, vx, vy, w, r, m, n, pstart, pj, pslot, k, gn, gs, mu, sym, kt, dth, ph,
                 fx, fy, tq, spx, spy, spt)
@@ -585,7 +609,8 @@ def step_forces(x, y, vx, vy, w, r, m, inv_m, inv_i, n, ip, L, Q, nq, width, wal
         nc, fxg, fyg = projectile_forces(x, y, vx, vy, w, r, m, ip, qj, nq, width, walls, g,
                                          k, gn, gs, mu, sym, kt, dth, qh, wh, fx, fy, tq,
                                          qfx, qfy, qtb, pc, pc_row)
-    over = sum_kick_drift(x, y, vx, vy, w, r, m, inv_m, inv_i, n, mstart, spx, spy, spt,
+    partner_sums(n, mstart, sown, spx, spy, spt, fx, fy, tq)
+    over = sum_kick_drift(x, y, vx, vy, w, r, m, inv_m, inv_i, n,
                           qidx, qfx, qfy, qtb, ip >= 0, width, walls, g,
                           drag, k, gn, gs, mu, sym, kt, dth, wh, fx, fy, tq, h, dt, xref,
                           yref, lim2)

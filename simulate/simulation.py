@@ -141,13 +141,13 @@ class Simulation:
         ng = self.n_grains
         cap = 3 * ng + 8
         # grain lists: scratch, cnt, pstart, pj, mstart, mlist, pslot, the partner slots
-        # spx, spy, spt, and the tangential springs ph (read only with
-        # ContactModel(tangential="spring"))
+        # spx, spy, spt, the tangential springs ph (read only with
+        # ContactModel(tangential="spring")) and each slot's grain sown
         self._L = (np.empty((ng, 8), np.int64), np.zeros(ng, np.int64),
                    np.zeros(ng + 1, np.int64), np.empty(cap, np.int64),
                    np.zeros(ng + 1, np.int64), np.empty(cap, np.int64),
                    np.empty(cap, np.int64), np.empty(cap), np.empty(cap), np.empty(cap),
-                   np.zeros(cap))
+                   np.zeros(cap), np.empty(cap, np.int64))
         # projectile list: qj, qidx, qfx, qfy, qtb, springs qh
         self._Q = (np.empty(64, np.int64), np.full(max(ng, 1), -1, np.int64),
                    np.empty(64), np.empty(64), np.empty(64), np.zeros(64))
