@@ -15,7 +15,8 @@ Neighbour lists
   also knows the pairs where it is the partner: ``mlist[mstart[j] ..
   mstart[j + 1] - 1]``, in increasing ``p``.
 - projectile: ``qj[:nq]`` lists the grains within ``R + r_j + 2 skin``;
-  ``qidx[j]`` is grain ``j``'s place in it, or -1.
+  ``qidx[j]`` is grain ``j``'s place in it, or -1. It is rebuilt with every
+  rebuild of the grains' list, and when the projectile has moved skin/2.
 
 Every pair force is computed once, by a loop that threads share by grain:
 grain ``i`` sums its own pairs into ``fx[i]`` (in the order of its row) and
@@ -560,8 +561,11 @@ def _rebuild(x, y, r, n, skin, L, xref, yref, stats, kt):
 @njit(**JIT)
 def _rebuild_projectile(x, y, r, n, ip, skin, Q, nq, pref, stats, kt):
     """Rebuild the projectile's list (springs carried over by grain, ``kt > 0``)."""
-    # twice the skin: the grains may each have moved up to skin/2 since their
-    # own list was built, the projectile skin/2 since this one was
+    # twice the skin. This list is rebuilt with every rebuild of the grains' list
+    # (and when the projectile has moved skin/2), so since it was built each grain
+    # has moved less than a skin (skin/2 before it, skin/2 after, both measured
+    # from the grains' last rebuild) and the projectile less than skin/2: a grain
+    # outside R + r_j + 2 skin then cannot reach R + r_j before the next rebuild.
     qj, qidx, qfx, qfy, qtb, qh = Q
     spring = kt > 0.0
     if spring:
@@ -632,7 +636,9 @@ def advance(x, y, vx, vy, w, fx, fy, tq, r, m, inv_m, inv_i, n, ip, L, Q, nq,
     ``pc_n[row]``).
 
     Lists are rebuilt when a grain has moved more than skin/2, the
-    projectile's when it has moved more than skin/2; an overflow
+    projectile's with every such rebuild and when the projectile has moved
+    more than skin/2 (no contact can be missed whatever the bodies' speeds,
+    tests/physics/test_list_invariant.py); an overflow
     reallocates (``stats``: [grain rebuilds, projectile rebuilds,
     reallocations]). Returns the (possibly new) list arrays ``L``, ``Q``
     and the projectile's neighbour count.
@@ -644,12 +650,15 @@ def advance(x, y, vx, vy, w, fx, fy, tq, r, m, inv_m, inv_i, n, ip, L, Q, nq,
     over = kick_drift(x, y, vx, vy, w, fx, fy, tq, inv_m, inv_i, nbody, h, dt, xref, yref,
                       n, lim2)
     for s in range(n_steps):
-        if over > 0:
+        rebuilt = over > 0
+        if rebuilt:
             L = _rebuild(x, y, r, n, skin, L, xref, yref, stats, kt)
         if ip >= 0:
+            # with every grain rebuild too: the projectile's margin counts on no
+            # grain having moved more than a skin since its list was built
             ddx = x[ip] - pref[0]
             ddy = y[ip] - pref[1]
-            if ddx * ddx + ddy * ddy > lim2:
+            if rebuilt or ddx * ddx + ddy * ddy > lim2:
                 nq, Q = _rebuild_projectile(x, y, r, n, ip, skin, Q, nq, pref, stats, kt)
         last = s == n_steps - 1
         record = rec_every > 0 and (step0 + s + 1) % rec_every == 0

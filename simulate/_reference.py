@@ -35,13 +35,48 @@ def _law(dx, dy, dvx, dvy, wa, ra, wb, rb, mr, model):
     return -fn * nx - ft * ny, -fn * ny + ft * nx, fn, ft, la
 
 
-def forces(x, y, vx, vy, w, r, m, *, width, walls, g, model):
-    """Force (fx, fy) and torque on every body: all pairs, walls, gravity."""
+def close_pairs(x, y, r):
+    """Every pair i < j whose disks overlap, sorted: a k-d tree, no neighbour list.
+
+    Bodies more than twice the median radius (a projectile) are paired with
+    every other body directly; the rest through a k-d tree query.
+    """
+    from scipy.spatial import cKDTree
+
+    big = r > 2.0 * np.median(r)
+    small = np.flatnonzero(~big)
+    found = []
+    if small.size > 1:
+        p = cKDTree(np.column_stack([x[small], y[small]])).query_pairs(
+            2.0 * r[small].max(), output_type="ndarray")
+        found.append(small[p.reshape(-1, 2)])
+    for b in np.flatnonzero(big):
+        other = np.delete(np.arange(x.size), b)
+        found.append(np.column_stack([np.full(other.size, b), other]))
+    pairs = np.concatenate(found) if found else np.empty((0, 2), np.int64)
+    i, j = np.minimum(pairs[:, 0], pairs[:, 1]), np.maximum(pairs[:, 0], pairs[:, 1])
+    keep = (x[j] - x[i]) ** 2 + (y[j] - y[i]) ** 2 < (r[i] + r[j]) ** 2
+    key = np.unique(i[keep].astype(np.int64) * x.size + j[keep])
+    return np.column_stack([key // x.size, key % x.size])
+
+
+def forces(x, y, vx, vy, w, r, m, *, width, walls, g, model, pairs=None):
+    """Force (fx, fy) and torque on every body: all pairs, walls, gravity.
+
+    ``pairs`` (shape (p, 2), i < j) restricts the pairs looked at to those
+    given (every overlapping pair must be among them, :func:`close_pairs`);
+    by default all pairs are, in O(n^2) memory.
+    """
     n = x.size
     fx = np.zeros(n)
     fy = -m * g
     tq = np.zeros(n)
-    i, j = np.nonzero(~np.eye(n, dtype=bool))
+    if pairs is None:
+        i, j = np.nonzero(~np.eye(n, dtype=bool))
+    else:
+        pairs = np.asarray(pairs, np.int64).reshape(-1, 2)
+        i = np.concatenate([pairs[:, 0], pairs[:, 1]])
+        j = np.concatenate([pairs[:, 1], pairs[:, 0]])
     dx, dy = x[j] - x[i], y[j] - y[i]
     rs = r[i] + r[j]
     touch = dx**2 + dy**2 < rs**2

@@ -326,6 +326,12 @@ class Simulation:
         pairs = np.column_stack([i, pj[: pstart[-1]]]).astype(np.int64)
         return pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
 
+    def projectile_list(self) -> np.ndarray:
+        """The grains in the projectile's neighbour list, sorted, for checks (empty without one)."""
+        if self.ip < 0:
+            return np.empty(0, np.int64)
+        return np.sort(self._Q[0][: self._nq])
+
 
 @contextlib.contextmanager
 def _threads_for(n_bodies: int):
