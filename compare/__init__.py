@@ -5,10 +5,9 @@ paper's fits (regimes, constant deceleration, alpha, stopping time, the drag
 spectrum, force distributions and F*), force laws beyond it, its figures and a
 self-contained HTML report come out.
 
-This ``__init__`` imports nothing heavy: the producers (:mod:`tracking`,
-:mod:`simulate`) import :mod:`compare.schema` and must not pull in scipy or
-matplotlib through it. The public names below are imported from their modules
-on first use.
+It reads every file through :mod:`granimpact.formats` and imports neither
+producer. This ``__init__`` imports nothing heavy: the public names below are
+imported from their modules on first use.
 """
 
 from __future__ import annotations
@@ -17,8 +16,7 @@ import importlib
 
 _EXPORTS = {
     # reading inputs
-    "Run": "compare._runs", "read_run": "compare._runs", "load_inputs": "compare._runs",
-    "read_snapshot": "compare._runs", "on_surface_clock": "compare._runs",
+    "load_inputs": "compare._runs", "on_surface_clock": "compare._runs",
     "FitResult": "compare._result",
     # regimes and fits
     "Regimes": "compare.regimes", "find_regimes": "compare.regimes",

@@ -5,6 +5,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from granimpact.formats import to_jsonable
+
 
 @dataclass(frozen=True)
 class FitResult:
@@ -64,21 +66,7 @@ class FitResult:
 
     def to_dict(self) -> dict:
         """A JSON-ready dict (non-finite floats become ``None``)."""
-        def clean(x):
-            if isinstance(x, dict):
-                return {str(k): clean(v) for k, v in x.items()}
-            if isinstance(x, (list, tuple)):
-                return [clean(v) for v in x]
-            if hasattr(x, "item") and not isinstance(x, str):
-                try:
-                    x = x.item()
-                except (ValueError, TypeError):
-                    return str(x)
-            if isinstance(x, float) and not math.isfinite(x):
-                return None
-            return x
-
-        return clean({
+        return to_jsonable({
             "name": self.name, "ok": self.ok, "params": self.params, "errors": self.errors,
             "window": self.window, "window_unit": self.window_unit, "n": self.n,
             "stats": self.stats, "reason": self.reason,

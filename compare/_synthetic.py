@@ -17,9 +17,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from compare.schema import Trajectory, write_trajectory
 from compare.spectra import power_law_noise
-from granimpact._io import atomic_path
+from granimpact.formats import Trajectory, atomic_path, write_trajectory
 
 G = 9.81
 PAPER_ALPHA_S_PER_M = 0.64  # 0.0064 s/cm

@@ -21,9 +21,8 @@ from compare import fits, forces, spectra
 from compare._result import FitResult
 from compare._runs import Run, load_inputs, on_surface_clock
 from compare.regimes import PAPER_COLLAPSE_S, PAPER_IMPACT_END_S, Regimes, find_regimes
-from compare.schema import tool_version
-from granimpact._io import atomic_path, write_json
 from granimpact.errors import InputError
+from granimpact.formats import atomic_path, to_jsonable, tool_version, write_json
 
 PAPER = {
     "alpha_s_per_cm": (0.0064, 0.0001),
@@ -242,22 +241,7 @@ class Comparison:
             "runs": rows,
             "files": self.files,
         }
-        return _clean_json(out)
-
-
-def _clean_json(obj):
-    """Plain JSON types; NaN and infinities become ``null`` (strict JSON)."""
-    if isinstance(obj, dict):
-        return {str(k): _clean_json(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple, np.ndarray)):
-        return [_clean_json(v) for v in obj]
-    if isinstance(obj, np.generic):
-        obj = obj.item()
-    if isinstance(obj, Path):
-        return str(obj)
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    return obj
+        return to_jsonable(out)
 
 
 def _spectrum_rate(runs: list[Run], rate_hz):

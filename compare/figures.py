@@ -29,7 +29,7 @@ import matplotlib.ticker as mticker  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.collections import EllipseCollection  # noqa: E402
 
-from granimpact._io import atomic_path  # noqa: E402
+from granimpact.formats import atomic_path  # noqa: E402
 
 _FIG1_TIMES_S = (0.016, 0.08, 0.15)
 _SIM_STYLE = {"lw": 1.2}
@@ -83,7 +83,7 @@ def _sim_runs(comp, *, need=None):
     if need == "snapshots":
         runs = [r for r in runs if r.run.snapshots]
     if need == "contacts":
-        runs = [r for r in runs if r.run.contacts_path is not None]
+        runs = [r for r in runs if r.run.has_contacts]
     return runs
 
 
@@ -100,14 +100,12 @@ def fig1_snapshot(comp, folder) -> Figure:
     snaps = ra.run.snapshots
     picks = []
     for t in _FIG1_TIMES_S:
-        k = int(np.argmin([abs(s[0] - t) for s in snaps]))
+        k = int(np.argmin([abs(s.t_s - t) for s in snaps]))
         if k not in picks:
             picks.append(k)
-    from compare._runs import read_snapshot
-
     fig, axes = plt.subplots(1, len(picks), figsize=(3.2 * len(picks), 3.4), squeeze=False)
     for ax, k in zip(axes[0], picks, strict=True):
-        s = read_snapshot(snaps[k][1])
+        s = snaps[k].load()
         px, py, pr = s["proj_x_m"], s["proj_y_m"], s["proj_r_m"]
         half = 6 * 2 * pr
         m = np.abs(s["x_m"] - px) < half
@@ -127,7 +125,7 @@ def fig1_snapshot(comp, folder) -> Figure:
         ax.set_ylim(bottom, top)
         ratio = (top - bottom) / (2 * half * 100)
         ax.set_aspect("equal")
-        ax.set_title(f"{snaps[k][0]:.3g} s", fontsize=9)
+        ax.set_title(f"{snaps[k].t_s:.3g} s", fontsize=9)
         ax.set_xticks([])
         ax.set_yticks([])
     fig.set_size_inches(3.2 * len(picks), 3.2 * ratio + 0.8)

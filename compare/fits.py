@@ -27,8 +27,9 @@ import pandas as pd
 from scipy import integrate, optimize, stats
 
 from compare._result import FitResult
-from compare.regimes import Regimes, _table, find_regimes
+from compare.regimes import Regimes, find_regimes
 from granimpact.errors import InputError
+from granimpact.formats import as_table
 
 G_M_S2 = 9.81
 """Gravity used throughout, m/s^2."""
@@ -205,7 +206,7 @@ def fit_penetration(traj, *, regimes: Regimes | None = None, window_s=None,
     if not isinstance(n_modes, (int, np.integer)) or n_modes < 1:
         raise InputError(f"`n_modes` must be an integer >= 1, got {n_modes!r}; 4 (degrees "
                          "3-6) is the default.")
-    data, name = _table(traj)
+    data, name = as_table(traj)
     win, why = _resolve_window(traj, regimes, window_s)
     names = ("parabola y(t)", "line v(t)", "flatness of a(t)")
     if win is None:
@@ -469,7 +470,7 @@ def stopping_time(traj, *, v_frac: float = 0.05, smooth_s: float = 0.005) -> Fit
     """
     if not 0 < v_frac < 1:
         raise InputError(f"`v_frac` must be between 0 and 1, got {v_frac!r}.")
-    data, name = _table(traj)
+    data, name = as_table(traj)
     v0 = float(traj.v0_m_s) if hasattr(traj, "v0_m_s") else float(data["v_m_s"].iloc[0])
     d = data[data["t_s"] >= 0]
     d = d[np.isfinite(d["v_m_s"]) & np.isfinite(d["y_m"])]
@@ -539,7 +540,7 @@ def mean_force(traj, *, window_s=PAPER_FORCE_WINDOW_S, mass_kg: float | None = N
     FitResult
         params ``F_N``; stats ``method`` (``"F_N"`` or ``"m(g-a)"``).
     """
-    data, name = _table(traj)
+    data, name = as_table(traj)
     lo, hi = map(float, window_s)
     d = _window(data, (lo, hi))
     if len(d) < 4:
@@ -622,7 +623,7 @@ def fit_force_laws(traj, *, regimes: Regimes | None = None, window_s=None,
     independent residuals: a difference of a few units means little when
     y(t) carries the drag's correlated fluctuations.
     """
-    data, name = _table(traj)
+    data, name = as_table(traj)
     win, why = _resolve_window(traj, regimes, window_s)
     keys = ("constant", "Katsuragi-Durian", "Poncelet")
     if win is None:

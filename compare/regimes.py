@@ -13,10 +13,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import pandas as pd
 
-from compare.schema import Trajectory
 from granimpact.errors import InputError
+from granimpact.formats import as_table
 
 PAPER_IMPACT_END_S = 0.02
 """End of the impact regime in the paper, s."""
@@ -68,19 +67,6 @@ class Regimes:
     def penetration_window_s(self) -> tuple[float, float]:
         """``(impact_end_s, collapse_s)``."""
         return (self.impact_end_s, self.collapse_s)
-
-
-def _table(traj) -> tuple[pd.DataFrame, str]:
-    if isinstance(traj, Trajectory):
-        return traj.data, traj.name
-    if hasattr(traj, "trajectory"):
-        return traj.trajectory.data, traj.name
-    if isinstance(traj, pd.DataFrame):
-        return traj, "trajectory"
-    raise InputError(
-        f"expected a Trajectory, a Run or a DataFrame, got {type(traj).__name__}; read files "
-        "with compare.schema.read_trajectory."
-    )
 
 
 def _three_segments(t: np.ndarray, v: np.ndarray) -> tuple[float, float, np.ndarray]:
@@ -157,7 +143,7 @@ def find_regimes(traj, *, impact_end_s: float | None = PAPER_IMPACT_END_S,
     >>> reg.penetration_window_s, reg.detected_collapse_s   # doctest: +SKIP
     ((0.02, 0.15), 0.157)
     """
-    data, name = _table(traj)
+    data, name = as_table(traj)
     for val, label in ((impact_end_s, "impact_end_s"), (collapse_s, "collapse_s")):
         if val is not None and not (np.isfinite(val) and val >= 0):
             raise InputError(f"`{label}` must be a time >= 0 in s or None (detect), got {val!r}.")

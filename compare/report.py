@@ -18,12 +18,10 @@ from pathlib import Path
 
 import numpy as np
 
-from compare._runs import load_inputs, read_run
+from compare._runs import load_inputs
 from compare.analysis import PAPER, Comparison, analyse, write_outputs
-from compare.forces import PAPER_TIMES_S
-from compare.schema import tool_version
-from granimpact._io import atomic_path
 from granimpact.errors import InputError
+from granimpact.formats import atomic_path, tool_version
 
 _CSS = """
 body{font-family:Georgia,'DejaVu Serif',serif;max-width:62rem;margin:2rem auto;padding:0 1rem;
@@ -346,10 +344,8 @@ best (&Delta;AIC = 0); AIC takes the residuals as independent.</p>{_laws_table(c
 """
 
 
-def write_report(experiments, *, sim=(), simulate: bool = False, out, preset: str = "paper",
-                 seed: int = 0, duration_s: float = 0.25,
-                 snapshot_times_s=PAPER_TIMES_S, **options) -> Path:
-    """The ``granimpact report`` command: analyse, draw and write ``OUT/index.html``.
+def write_report(experiments, *, sim=(), out, **options) -> Path:
+    """Analyse experiments and simulations, draw the figures, write ``OUT/index.html``.
 
     Parameters
     ----------
@@ -357,13 +353,8 @@ def write_report(experiments, *, sim=(), simulate: bool = False, out, preset: st
         Trajectory CSVs of the experiments (run folders are accepted too).
     sim : sequence of str or Path, keyword-only
         Simulation run folders to overlay.
-    simulate : bool, keyword-only
-        Run a simulation (``simulate.run_drop``) at each experiment's measured
-        v0, into ``OUT/simulations/NAME``, and overlay it.
     out : str or Path, keyword-only
-        Output folder: ``index.html`` plus what ``compare`` writes.
-    preset, seed, duration_s, snapshot_times_s : keyword-only
-        Passed to ``simulate.run_drop`` with ``simulate``.
+        Output folder: ``index.html`` plus what :func:`compare.compare_runs` writes.
     **options
         As :func:`compare.analysis.analyse`.
 
@@ -376,6 +367,11 @@ def write_report(experiments, *, sim=(), simulate: bool = False, out, preset: st
     ------
     InputError
         Bad input, as :func:`compare.analysis.analyse`; no experiment given.
+
+    See Also
+    --------
+    granimpact.report : the ``granimpact report`` command, which can also run a
+        matching simulation for each experiment first (``simulate=True``).
     """
     experiments = list(experiments) if not isinstance(experiments, (str, Path)) else [
         experiments]
@@ -384,14 +380,6 @@ def write_report(experiments, *, sim=(), simulate: bool = False, out, preset: st
     out = Path(out)
     runs = load_inputs(experiments)
     sims = load_inputs(list(sim)) if sim else []
-    if simulate:
-        import simulate as _simulate
-
-        for r in list(runs):
-            res = _simulate.run_drop(v0_m_s=r.v0_m_s, out=out / "simulations" / r.name,
-                                     preset=preset, duration_s=duration_s, seed=seed,
-                                     snapshot_times_s=tuple(snapshot_times_s))
-            sims.append(read_run(res.path))
     comp = analyse(runs + sims, **options)
     write_outputs(comp, out, figures=True)
     page = out / "index.html"

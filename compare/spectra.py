@@ -28,8 +28,9 @@ import numpy as np
 from scipy import optimize, signal, stats
 
 from compare._result import FitResult
-from compare.regimes import PAPER_COLLAPSE_S, PAPER_IMPACT_END_S, _table
+from compare.regimes import PAPER_COLLAPSE_S, PAPER_IMPACT_END_S
 from granimpact.errors import InputError
+from granimpact.formats import as_table
 
 DEFAULT_NW = 4.0
 """Time-bandwidth product of the tapers."""
@@ -303,7 +304,7 @@ def fit_power_law_binned(spec: Spectrum, *, band_hz=None, bins_per_decade: int =
 
 def native_rate_hz(traj) -> float:
     """The sampling rate of a trajectory after impact (median spacing), Hz."""
-    data, _ = _table(traj)
+    data, _ = as_table(traj)
     t = data["t_s"].to_numpy(float)
     return float(1 / np.median(np.diff(t)))
 
@@ -331,7 +332,7 @@ def acceleration_series(traj, *, window_s=(PAPER_IMPACT_END_S, PAPER_COLLAPSE_S)
         m/s^2 (N for ``"F"``).
     rate_hz : float
     """
-    data, name = _table(traj)
+    data, name = as_table(traj)
     if quantity not in ("a_from_y", "a", "F"):
         raise InputError(f"`quantity` must be 'a_from_y', 'a' or 'F', got {quantity!r}.")
     col = {"a_from_y": "y_m", "a": "a_m_s2", "F": "F_N"}[quantity]

@@ -1,7 +1,7 @@
 """granimpact: granular impact experiments, simulation and comparison.
 
 The distribution holds three packages that speak one trajectory format
-(:mod:`compare.schema`):
+(:mod:`granimpact.formats`):
 
 - :mod:`tracking`  footage -> trajectory (OpenCV reads frames, trackpy refines centres)
 - :mod:`simulate`  configuration -> run (numba soft-core MD of the paper's model)

@@ -1,48 +1,49 @@
 """The ``granimpact`` command line: a thin shell over the public functions.
 
-Each package contributes its subcommands from a private ``_cli`` module with a
-``register(subparsers)`` function; every subcommand calls a public function a
-script can call too, with the same names and defaults. Bad input
-(:class:`granimpact.errors.InputError`) is printed as one line and exits with
-status 2.
+Every verb (:mod:`granimpact._verbs`) calls one public function a script can
+call too, with the same keywords and defaults, through the one vocabulary of
+options (:mod:`granimpact.options`). Bad input
+(:class:`granimpact.errors.InputError`) is printed as one line naming the
+value and the fix, and exits with status 2; so does a mistyped flag, with
+the nearest spelling.
 """
 
 from __future__ import annotations
 
-import argparse
-import importlib
 import sys
+import warnings
 
 from granimpact import __version__
-from granimpact.errors import InputError
-
-# Modules whose ``register(subparsers)`` adds subcommands, in help order.
-_COMMAND_MODULES = (
-    "simulate._cli",
-    "tracking._cli",
-    "compare._cli",
-    "granimpact._demo",
-)
+from granimpact.errors import InputError, Note
+from granimpact.options import Parser
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+def build_parser() -> Parser:
+    """The ``granimpact`` parser with every verb."""
+    from granimpact._verbs import REGISTER
+
+    parser = Parser(
         prog="granimpact",
         description="Granular impact: track footage, simulate the paper's model, compare.",
     )
     parser.add_argument("--version", action="version", version=f"granimpact {__version__}")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for name in _COMMAND_MODULES:
-        importlib.import_module(name).register(sub)
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
+    for register in REGISTER:
+        register(sub)
     return parser
 
 
 def main(argv=None) -> int:
+    """Run ``granimpact ARGV``; return the exit status (2 for bad input)."""
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # --help, --version, or a bad flag (one line already printed)
+        return int(exc.code or 0)
     if not getattr(args, "func", None):
         parser.print_help()
         return 2
+    warnings.showwarning = _one_line_warning(args.command)
     try:
         rc = args.func(args)
     except InputError as exc:
@@ -52,6 +53,14 @@ def main(argv=None) -> int:
         print(f"granimpact {args.command}: interrupted", file=sys.stderr)
         return 130
     return int(rc or 0)
+
+
+def _one_line_warning(command: str):
+    """Warnings as one ``granimpact VERB: warning: ...`` (or ``note:``) line on stderr."""
+    def show(message, category, filename, lineno, file=None, line=None):
+        kind = "note" if issubclass(category, Note) else "warning"
+        print(f"granimpact {command}: {kind}: {message}", file=file or sys.stderr)
+    return show
 
 
 if __name__ == "__main__":  # pragma: no cover

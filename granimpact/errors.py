@@ -12,3 +12,11 @@ class InputError(ValueError):
 
     Subclasses :class:`ValueError`, so ``except ValueError`` still catches it.
     """
+
+
+class Note(UserWarning):
+    """Something a user should know about a run that changes nothing they asked for.
+
+    For example: a default snapshot time beyond a short ``duration_s`` was
+    dropped. The command line prints it as one ``note:`` line.
+    """

@@ -7,14 +7,15 @@ neighbour lists. The public surface:
 - configuration: :class:`ContactModel`, :class:`BedConfig`,
   :class:`ProjectileConfig`, :class:`SettleConfig`, :class:`Preset`,
   :data:`PRESETS`, :func:`get_preset`, :class:`DropConfig`
-- beds: :class:`Bed`, :func:`prepare_bed`, :func:`check_bed`
-- runs: :func:`run_drop`, :class:`Run`, :func:`read_run`
+- beds: :class:`Bed`, :func:`prepare_bed`, :func:`prepare_preset_bed`, :func:`check_bed`
+- runs: :func:`run_drop` (a :class:`granimpact.formats.Run`, read back with
+  :func:`granimpact.formats.read_run`)
 - the engine: :class:`Simulation`, :func:`binary_collision`
 - footage: :func:`render_footage` (a run filmed as a high-speed camera would)
 - speed: :func:`bench`
 """
 
-from simulate.bed import Bed, check_bed, prepare_bed
+from simulate.bed import Bed, check_bed, prepare_bed, prepare_preset_bed
 from simulate.bench import bench
 from simulate.config import (
     PRESETS,
@@ -27,11 +28,11 @@ from simulate.config import (
 )
 from simulate.contact import binary_collision
 from simulate.footage import render_footage
-from simulate.run import DropConfig, Run, read_run, run_drop
+from simulate.run import DropConfig, run_drop
 from simulate.simulation import Simulation
 
 __all__ = [
     "PRESETS", "Bed", "BedConfig", "ContactModel", "DropConfig", "Preset", "ProjectileConfig",
-    "Run", "SettleConfig", "Simulation", "bench", "binary_collision", "check_bed", "get_preset",
-    "prepare_bed", "read_run", "render_footage", "run_drop",
+    "SettleConfig", "Simulation", "bench", "binary_collision", "check_bed", "get_preset",
+    "prepare_bed", "prepare_preset_bed", "render_footage", "run_drop",
 ]

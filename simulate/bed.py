@@ -23,8 +23,8 @@ from pathlib import Path
 
 import numpy as np
 
-from granimpact._io import atomic_path
 from granimpact.errors import InputError
+from granimpact.formats import atomic_path
 from simulate.config import BedConfig, ContactModel, SettleConfig
 from simulate.simulation import Simulation
 
@@ -391,4 +391,37 @@ def prepare_bed(config: BedConfig | None = None, *, model: ContactModel | None =
             "docs/simulation.md)", BedWarning, stacklevel=2)
     if cache:
         bed.save(path)
+    return bed
+
+
+def prepare_preset_bed(preset="paper", *, seed: int = 0, out=None, cache: bool = True,
+                       progress: bool = True) -> Bed:
+    """The ``granimpact bed`` command: a preset's bed, prepared or taken from the cache.
+
+    Parameters
+    ----------
+    preset : str or Preset
+        ``"paper"``, ``"small"``, ``"tiny"`` or a :class:`Preset`.
+    seed : int
+        Seed of the placement.
+    out : path, optional
+        Also write the bed to this NPZ (:meth:`Bed.save`).
+    cache, progress
+        As :func:`prepare_bed`.
+
+    Returns
+    -------
+    Bed
+    """
+    from simulate.config import Preset, get_preset
+
+    pre = get_preset(preset) if isinstance(preset, str) else preset
+    if not isinstance(pre, Preset):
+        raise InputError(f"`preset` must be a preset name or simulate.Preset, got {preset!r}.")
+    if out is not None and Path(out).suffix != ".npz":
+        raise InputError(f"--out {out} must name an .npz file, like bed.npz.")
+    bed = prepare_bed(pre.bed, model=pre.model, settle_cfg=pre.settle, seed=seed, cache=cache,
+                      progress=progress)
+    if out is not None:
+        bed.save(out)
     return bed

@@ -20,41 +20,38 @@ from pathlib import Path
 
 import numpy as np
 
-from granimpact._io import atomic_path
 from granimpact.errors import InputError
+from granimpact.formats import Run, atomic_path, read_run, write_json
 
 #: Grey levels: backdrop, small grains, large grains, projectile.
 LEVELS = (205, 125, 30, 55)
 
 
-def _frames(run) -> dict:
-    from simulate.run import Run, read_run
-
+def _frames(run) -> tuple[Run, dict]:
     run = run if isinstance(run, Run) else read_run(run)
-    if run.frames is None:
-        raise InputError(
-            f"run {run.path} has no frames; simulate it with --frames INTERVAL_S "
-            "(frame_interval_s=...) to film it.")
-    return run, run.frames
+    return run, run.frames()
 
 
 def render_footage(run, out, *, px_per_cm: float = 12.0, pre_impact_s: float = 0.05,
-                   window_px=(640, 480), progress: bool = True) -> Path:
+                   width_px: int = 640, height_px: int = 480, overwrite: bool = False,
+                   progress: bool = True) -> Path:
     """Render a recorded run as a video file.
 
     Parameters
     ----------
     run : Run or path
-        A run folder (or :class:`simulate.Run`) recorded with frames.
+        A run folder (or :class:`granimpact.formats.Run`) recorded with frames.
     out : path
         Video to write (``.avi``, Motion-JPEG), atomically.
     px_per_cm : float
         Scale, pixels per centimetre.
     pre_impact_s : float
         Free fall shown before impact, s.
-    window_px : (int, int)
+    width_px, height_px : int
         Frame width and height, px, at most; the view is centred on the
         projectile's column, with the bed surface 40% down the frame.
+    overwrite : bool
+        Replace an existing video at ``out`` (refused otherwise).
     progress : bool
         Show a progress bar.
 
@@ -67,8 +64,13 @@ def render_footage(run, out, *, px_per_cm: float = 12.0, pre_impact_s: float = 0
     """
     import cv2
 
-    from granimpact._io import write_json
-
+    out = Path(out)
+    if out.suffix.lower() != ".avi":
+        raise InputError(f"--out {out} must name an .avi video (Motion-JPEG), like v238.avi.")
+    if out.is_dir():
+        raise InputError(f"--out {out} is a folder; name the video to write, like {out}/v238.avi.")
+    if out.exists() and not overwrite:
+        raise InputError(f"--out {out} exists; pass --overwrite to replace it, or another name.")
     run, fr = _frames(run)
     if not px_per_cm > 0:
         raise InputError(f"`px_per_cm` must be > 0, got {px_per_cm!r}.")
@@ -90,7 +92,7 @@ def render_footage(run, out, *, px_per_cm: float = 12.0, pre_impact_s: float = 0
     proj_x = np.concatenate([np.full(n_pre, xp0), fr["proj_x_m"][i0:]])
 
     scale = px_per_cm * 100.0
-    w_px, h_px = (int(v) for v in window_px)
+    w_px, h_px = int(width_px), int(height_px)
     width_m = float(meta["container_width_m"])
     w_px = min(w_px, int(math.ceil(width_m * scale)))
     surface = float(meta["surface_y_m"])

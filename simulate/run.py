@@ -13,22 +13,19 @@ import math
 import os
 import sys
 import time
-from dataclasses import asdict, dataclass, field, replace
+import warnings
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from compare.schema import Trajectory, read_trajectory, write_trajectory
-from granimpact._io import atomic_dir
-from granimpact.errors import InputError
+from granimpact import constants as C
+from granimpact.errors import InputError, Note
+from granimpact.formats import Run, Trajectory, memory_run, write_run
 from simulate.bed import Bed, check_bed, prepare_bed
 from simulate.config import Preset, _positive, get_preset
 from simulate.simulation import CONTACT_COLUMNS, Simulation, check_dt
-
-SNAPSHOT_DIR = "snapshots"
-FRAMES_FILE = "frames.npz"
-CONTACTS_FILE = "projectile_contacts.csv"
 
 
 @dataclass(frozen=True)
@@ -49,8 +46,8 @@ class DropConfig:
         Times after impact of bed snapshots, s (each within the duration).
     contact_windows_s : tuple of (float, float)
         Windows in which every grain-projectile contact is recorded at each
-        record time (paper Fig. 4: 0.100-0.108 s). Windows past the duration
-        are cut at it.
+        record time (paper Fig. 4: 0.100-0.108 s), each starting within the
+        duration; one that ends past it is cut at it.
     skin_m : float
         Neighbour-list skin, m.
     frame_interval_s : float
@@ -64,12 +61,12 @@ class DropConfig:
     """
 
     v0_m_s: float
-    duration_s: float = 0.3
-    dt_s: float = 1e-6
-    record_interval_s: float = 1e-5
+    duration_s: float = C.DURATION_S
+    dt_s: float = C.DT_S
+    record_interval_s: float = C.RECORD_INTERVAL_S
     snapshot_times_s: tuple = ()
-    contact_windows_s: tuple = ((0.100, 0.108),)
-    skin_m: float = 5e-4
+    contact_windows_s: tuple = (C.FORCE_WINDOW_S,)
+    skin_m: float = C.SKIN_M
     frame_interval_s: float = 0.0
     lead_time_s: float = 2e-5
 
@@ -103,7 +100,7 @@ class DropConfig:
             if not (0 <= t <= self.duration_s):
                 raise InputError(
                     f"snapshot time {t:g} s lies beyond the run (0 to {self.duration_s:g} s); "
-                    "drop it or raise --duration."
+                    "drop it or raise the duration (duration_s, --duration)."
                 )
         object.__setattr__(self, "snapshot_times_s", tuple(sorted(set(times))))
         wins = []
@@ -115,8 +112,12 @@ class DropConfig:
                     f"a contact window is a pair (start, end) in s, got {w!r}.") from None
             if not (0 <= a < b):
                 raise InputError(f"contact window {w!r} must satisfy 0 <= start < end, in s.")
-            if a < self.duration_s:
-                wins.append((a, min(b, self.duration_s)))
+            if a >= self.duration_s:
+                raise InputError(
+                    f"contact window {a:g}-{b:g} s starts beyond the run (0 to "
+                    f"{self.duration_s:g} s); drop it or raise the duration (--duration)."
+                )
+            wins.append((a, min(b, self.duration_s)))
         object.__setattr__(self, "contact_windows_s", tuple(wins))
 
     @property
@@ -126,39 +127,6 @@ class DropConfig:
     def step_of(self, t_s: float) -> int:
         """The step index (0 at impact) nearest to time ``t_s``."""
         return int(round(t_s / self.dt_s))
-
-
-@dataclass
-class Run:
-    """A finished drop run.
-
-    Attributes
-    ----------
-    trajectory : compare.schema.Trajectory
-        The projectile's trajectory (``t_s, y_m, v_m_s, a_m_s2, F_N``).
-    path : Path or None
-        The run folder, when written.
-    snapshots : list of dict
-        Each snapshot's arrays (see docs/formats.md).
-    contacts : pandas.DataFrame
-        Grain-projectile contacts over the recorded windows.
-    frames : dict or None
-        Every grain's position at each frame time (``t_s``, ``x_m``,
-        ``y_m`` of shape (frames, grains), ``r_m``, ``proj_x_m``,
-        ``proj_y_m``), when recorded.
-    meta : dict
-        The sidecar.
-    """
-
-    trajectory: Trajectory
-    path: Path | None = None
-    snapshots: list = field(default_factory=list)
-    contacts: pd.DataFrame | None = None
-    frames: dict | None = None
-
-    @property
-    def meta(self) -> dict:
-        return self.trajectory.meta
 
 
 def _projectile_start(bed: Bed, preset: Preset, drop: DropConfig):
@@ -184,9 +152,10 @@ def _projectile_start(bed: Bed, preset: Preset, drop: DropConfig):
     return xp, y_touch + height, v_release, n_lead
 
 
-def run_drop(v0_m_s: float, *, out=None, preset: str | Preset = "paper", duration_s: float = 0.3,
-             dt_s: float = 1e-6, seed: int = 0, snapshot_times_s=(),
-             contact_windows_s=((0.100, 0.108),), record_interval_s: float = 1e-5,
+def run_drop(v0_m_s: float, *, out=None, preset: str | Preset = "paper",
+             duration_s: float = C.DURATION_S, dt_s: float = C.DT_S, seed: int = 0,
+             snapshot_times_s=C.SNAPSHOT_TIMES_S, contact_windows_s=(C.FORCE_WINDOW_S,),
+             record_interval_s: float = C.RECORD_INTERVAL_S,
              damping: str | None = None, tangential: str | None = None,
              bed: Bed | str | os.PathLike | None = None,
              frame_interval_s: float = 0.0, progress: bool = True, cache: bool = True) -> Run:
@@ -202,8 +171,17 @@ def run_drop(v0_m_s: float, *, out=None, preset: str | Preset = "paper", duratio
         written complete or not at all.
     preset : str or Preset
         ``"paper"`` (default), ``"small"``, ``"tiny"`` or a :class:`Preset`.
-    duration_s, dt_s, record_interval_s, snapshot_times_s, contact_windows_s
+    duration_s, dt_s, record_interval_s
         See :class:`DropConfig`.
+    snapshot_times_s : sequence of float
+        Bed snapshot times after impact, s (default: the paper's 0.02, 0.05,
+        0.12 and 0.20 s). Default times beyond ``duration_s`` are dropped
+        with a :class:`~granimpact.errors.Note`; times given beyond it are an
+        error.
+    contact_windows_s : sequence of (float, float)
+        Windows of every grain-projectile contact (default: the paper's
+        0.100-0.108 s), dropped with a note, like the snapshot times, when
+        the default starts beyond ``duration_s``.
     seed : int
         Seed of the bed preparation.
     damping : {"heaviside", "symmetric"}, optional
@@ -236,8 +214,9 @@ def run_drop(v0_m_s: float, *, out=None, preset: str | Preset = "paper", duratio
 
     Examples
     --------
-    >>> run = run_drop(2.38, out="runs/v238", snapshot_times_s=(0.02, 0.05))  # doctest: +SKIP
-    >>> run.trajectory.data[["t_s", "y_m", "v_m_s", "F_N"]].head()  # doctest: +SKIP
+    >>> run = run_drop(2.0, preset="tiny", duration_s=0.03, progress=False)
+    >>> run.snapshot_times_s  # the paper's 0.05, 0.12 and 0.2 s lie beyond 0.03 s
+    (0.02,)
     """
     pre = get_preset(preset) if isinstance(preset, str) else preset
     if not isinstance(pre, Preset):
@@ -249,6 +228,10 @@ def run_drop(v0_m_s: float, *, out=None, preset: str | Preset = "paper", duratio
     m_min = min(pre.bed.m_small_kg if pre.bed.n_small else np.inf,
                 pre.bed.m_large_kg if pre.bed.n_large else np.inf)
     check_dt(dt_s, pre.model, m_min)
+    snapshot_times_s = _within(snapshot_times_s, C.SNAPSHOT_TIMES_S, duration_s,
+                               "snapshot time")
+    contact_windows_s = _within(contact_windows_s, (C.FORCE_WINDOW_S,), duration_s,
+                                "contact window")
     drop = DropConfig(v0_m_s=v0_m_s, duration_s=duration_s, dt_s=dt_s,
                       record_interval_s=record_interval_s, snapshot_times_s=snapshot_times_s,
                       contact_windows_s=contact_windows_s, frame_interval_s=frame_interval_s)
@@ -317,29 +300,36 @@ def run_drop(v0_m_s: float, *, out=None, preset: str | Preset = "paper", duratio
         "grain_d_small_m": bed.config.d_small_m,
         "grain_d_large_m": bed.config.d_large_m,
         "g_m_s2": g,
-        "snapshots": [{"t_s": s["t_s"], "file": f"{SNAPSHOT_DIR}/snap_{i:04d}.npz"}
-                      for i, s in enumerate(snaps)],
-        "projectile_contacts": CONTACTS_FILE if contacts is not None else None,
-        "frames": FRAMES_FILE if frames is not None else None,
         "contact_windows_s": [list(w) for w in drop.contact_windows_s],
     }
     traj = Trajectory(data=data, meta=meta, name=out.name if out is not None else "simulation")
-    run = Run(trajectory=traj, path=None, snapshots=snaps, contacts=contacts, frames=frames)
+    run = memory_run(traj, snapshots=snaps, contacts=contacts, frames=frames)
     if out is not None:
-        with atomic_dir(out) as tmp:
-            write_trajectory(tmp / "trajectory.csv", data, meta)
-            for i, s in enumerate(snaps):
-                (tmp / SNAPSHOT_DIR).mkdir(exist_ok=True)
-                with open(tmp / SNAPSHOT_DIR / f"snap_{i:04d}.npz", "wb") as fh:
-                    np.savez_compressed(fh, **s)
-            if contacts is not None:
-                contacts.to_csv(tmp / CONTACTS_FILE, index=False, float_format="%.10g")
-            if frames is not None:
-                with open(tmp / FRAMES_FILE, "wb") as fh:
-                    np.savez_compressed(fh, **frames)
-        run.path = out
-        run.trajectory = read_trajectory(out / "trajectory.csv")
+        run = write_run(out, run)
     return run
+
+
+def _within(given, default, duration_s, what: str) -> tuple:
+    """``given``; if it is the default, without the times beyond ``duration_s``, with a note."""
+    if tuple(map(_tupled, given)) != tuple(map(_tupled, default)):
+        return tuple(given)
+    try:
+        duration = float(duration_s)
+    except (TypeError, ValueError):
+        return tuple(given)  # DropConfig says what is wrong with it
+    start = (lambda v: v[0]) if what == "contact window" else (lambda v: v)
+    keep = tuple(v for v in default if start(v) <= duration)
+    dropped = [v for v in default if v not in keep]
+    if dropped:
+        shown = ", ".join("-".join(f"{x:g}" for x in v) if isinstance(v, tuple) else f"{v:g}"
+                          for v in dropped)
+        warnings.warn(f"the default {what}(s) {shown} s lie beyond the {duration:g} s run and "
+                      "were dropped", Note, stacklevel=3)
+    return keep
+
+
+def _tupled(v):
+    return tuple(v) if isinstance(v, (list, tuple)) else v
 
 
 def _threads() -> int:
@@ -436,25 +426,3 @@ def _snapshot(sim: Simulation, t_s: float, surface_y_m: float) -> dict:
         "proj_r_m": np.float64(sim.r[ip]),
         "surface_y_m": np.float64(surface_y_m),
     }
-
-
-def read_run(path) -> Run:
-    """Read a run folder written by :func:`run_drop` (snapshots loaded lazily as dicts)."""
-    path = Path(path)
-    if not (path / "trajectory.csv").exists():
-        raise InputError(f"{path} is not a run folder: it has no trajectory.csv.")
-    traj = read_trajectory(path / "trajectory.csv")
-    snaps = []
-    for s in traj.meta.get("snapshots", []):
-        with np.load(path / s["file"], allow_pickle=False) as z:
-            snaps.append({k: z[k] for k in z.files})
-    contacts = None
-    if traj.meta.get("projectile_contacts"):
-        contacts = pd.read_csv(path / traj.meta["projectile_contacts"])
-    frames = None
-    if traj.meta.get("frames"):
-        with np.load(path / traj.meta["frames"], allow_pickle=False) as z:
-            frames = {k: z[k] for k in z.files}
-    return Run(trajectory=traj, path=path, snapshots=snaps, contacts=contacts, frames=frames)
-
-

@@ -7,7 +7,7 @@ fraction of a pixel with trackpy's centre of mass on a coverage map. The
 scale comes from the projectile's known diameter, the initial bed surface from
 the first frame; a free-fall fit before impact gives the impact time, v0 and
 a check on g. The result is a trajectory in the schema of
-:mod:`compare.schema` (``y_m``: depth of the projectile's bottom below the
+:mod:`granimpact.formats` (``y_m``: depth of the projectile's bottom below the
 initial surface, down positive, ``t_s = 0`` at impact), as in Pica Ciamarra
 et al., PRL 92, 194301 (2004).
 

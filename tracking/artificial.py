@@ -464,7 +464,7 @@ def write_video(frames, path, *, fps=30.0, codec="MJPG", quality=None):
     """
     import cv2
 
-    from granimpact._io import atomic_path
+    from granimpact.formats import atomic_path
 
     frames = np.asarray(frames)
     h, w = frames.shape[1:3]

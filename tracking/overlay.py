@@ -12,8 +12,8 @@ from pathlib import Path
 
 import numpy as np
 
-from granimpact._io import atomic_path
 from granimpact.errors import InputError
+from granimpact.formats import atomic_path
 
 
 def write_overlay(source, result, path, *, fps=30.0):

@@ -6,7 +6,7 @@ prediction (:mod:`tracking.detect`), then refine its centre to a fraction of a
 pixel with trackpy on a coverage map (:mod:`tracking.refine`). Once every
 frame is read, calibrate (:mod:`tracking.calibrate`), fit the free fall and
 find the impact (:mod:`tracking.kinematics`), and build the trajectory in the
-schema of :mod:`compare.schema`.
+schema of :mod:`granimpact.formats`.
 """
 
 from __future__ import annotations
@@ -115,7 +115,7 @@ class TrackResult:
         The video's stem.
     ok : bool
     reason : str
-    trajectory : compare.schema.Trajectory or None
+    trajectory : granimpact.formats.Trajectory or None
         Columns ``frame, t_s, x_px, y_px, y_m, v_m_s, a_m_s2`` and the quality
         columns ``found, flag, score, contrast, radius_px``.
     positions : pandas.DataFrame
@@ -391,7 +391,7 @@ def _run_pass(source: FrameSource, opts: TrackOptions, *, progress=False, desc=N
 
 def _analyse(tracker: _Tracker, source: FrameSource, opts: TrackOptions, name: str,
              warn: list):
-    from compare.schema import Trajectory
+    from granimpact.formats import Trajectory
     from tracking.calibrate import scale_from_radii
     from tracking.kinematics import (
         G_STANDARD,
@@ -535,7 +535,7 @@ def track_frames(frames, *, fps, diameter_m=DIAMETER_M, px_per_cm=None, surface_
                   polarity=polarity, savgol_window=savgol_window)
 
 
-def track_video(path, *, fps, diameter_m=DIAMETER_M, px_per_cm=None, surface_y_px=None,
+def track_video(path, *, fps=None, diameter_m=DIAMETER_M, px_per_cm=None, surface_y_px=None,
                 polarity="auto", savgol_window=None, out=None, overlay=False,
                 progress=False):
     """Track the projectile in one video and build its trajectory.
@@ -644,12 +644,11 @@ def write_result(result: TrackResult, out):
     """Write a result into folder ``out``; returns the paths written.
 
     A trajectory goes to ``<name>.csv`` and ``<name>.json`` through
-    :func:`compare.schema.write_trajectory`; a false result to
+    :func:`granimpact.formats.write_trajectory`; a false result to
     ``<name>.positions.csv`` (what was measured) and ``<name>.failed.json``
     (the reason and the parameters).
     """
-    from compare.schema import _jsonable, write_trajectory
-    from granimpact._io import atomic_path, write_json
+    from granimpact.formats import atomic_path, write_json, write_trajectory
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -662,8 +661,8 @@ def write_result(result: TrackResult, out):
         with atomic_path(csv) as tmp:
             result.positions.to_csv(tmp, index=False, float_format="%.10g")
         side = out / f"{result.name}.failed.json"
-        write_json(side, _jsonable({**result.meta, "ok": False, "reason": result.reason,
-                                    "positions": csv.name}))
+        write_json(side, {**result.meta, "ok": False, "reason": result.reason,
+                          "positions": csv.name})
         files = [str(csv), str(side)]
     result.files.extend(files)
     return files
@@ -679,7 +678,7 @@ def _worker(path, out, overlay, options):
         return TrackResult(name=Path(path).stem, ok=False, reason=str(exc))
 
 
-def track_videos(paths, *, fps, out, diameter_m=DIAMETER_M, px_per_cm=None,
+def track_videos(paths, *, fps=None, out, diameter_m=DIAMETER_M, px_per_cm=None,
                  surface_y_px=None, polarity="auto", savgol_window=None, overlay=False,
                  workers=2, progress=True):
     """Track several videos in parallel and write each one's trajectory into ``out``.
@@ -713,8 +712,7 @@ def track_videos(paths, *, fps, out, diameter_m=DIAMETER_M, px_per_cm=None,
 
     from tqdm import tqdm
 
-    from compare.schema import _jsonable
-    from granimpact._io import write_json
+    from granimpact.formats import write_json
 
     paths = [Path(p) for p in paths]
     if not paths:
@@ -762,5 +760,5 @@ def track_videos(paths, *, fps, out, diameter_m=DIAMETER_M, px_per_cm=None,
             for p, r in zip(paths, results, strict=False)
         ],
     }
-    write_json(out / "manifest.json", _jsonable(manifest))
+    write_json(out / "manifest.json", manifest)
     return results

@@ -2,33 +2,27 @@
 
 from __future__ import annotations
 
-import argparse
+import functools
 import json
-import sys
-import types
-from dataclasses import dataclass
 from pathlib import Path
 
 import pandas as pd
 import pytest
 
-import compare._cli as ccli
+import simulate
 from compare._synthetic import synthetic_trajectory, write_synthetic_run
-from compare.schema import Trajectory, read_trajectory, write_trajectory
 from granimpact import cli
 from granimpact.errors import InputError
+from granimpact.formats import read_run, write_trajectory
 
 
 def _parser():
-    p = argparse.ArgumentParser(prog="granimpact")
-    ccli.register(p.add_subparsers(dest="command"))
-    return p
+    return cli.build_parser()
 
 
 @pytest.fixture
-def main(monkeypatch):
-    """granimpact.cli.main with only this package's subcommands registered."""
-    monkeypatch.setattr(cli, "_COMMAND_MODULES", ("compare._cli",))
+def main():
+    """granimpact.cli.main."""
     return cli.main
 
 
@@ -63,9 +57,9 @@ def test_compare_writes_summary_runs_and_figures(sim_runs, exp_trajs, tmp_path, 
 
 def test_options_reach_the_fits(sim_runs, tmp_path, main):
     out = tmp_path / "o"
-    rc = main(["compare", str(sim_runs[3]), "--out", str(out), "--impact-end-s", "0.03",
-               "--collapse-s", "data", "--band-hz", "50", "800", "--no-figures",
-               "--no-force-laws", "--force-times-s", "0.05", "0.12", "--no-progress"])
+    rc = main(["compare", str(sim_runs[3]), "--out", str(out), "--impact-end", "0.03",
+               "--collapse", "data", "--band-hz", "50,800", "--no-figures",
+               "--no-force-laws", "--force-times", "0.05,0.12", "--no-progress"])
     assert rc == 0
     s = json.loads((out / "summary.json").read_text())
     r = s["runs"][0]
@@ -105,7 +99,7 @@ def test_bad_input_exit_status_2(sim_runs, tmp_path, main, capsys):
     # Force distributions asked of a run without snapshots.
     nosnap = write_synthetic_run(tmp_path / "nosnap", 1.0, snapshot_times_s=(), contacts=False)
     line = _run_bad(main, capsys, ["compare", str(nosnap), "--out", str(tmp_path / "o"),
-                                   "--force-times-s", "0.05", "--no-force-laws"])
+                                   "--force-times", "0.05", "--no-force-laws"])
     assert "nosnap" in line and "snapshots" in line
     # Empty selection.
     (tmp_path / "empty").mkdir()
@@ -130,32 +124,27 @@ def test_handler_raises_input_error_directly(tmp_path):
 
 def test_time_option_parsing():
     p = _parser()
-    args = p.parse_args(["compare", "x.csv", "--out", "o", "--impact-end-s", "data"])
-    assert args.impact_end_s is None and args.collapse_s == 0.15
+    args = p.parse_args(["compare", "x.csv", "--out", "o", "--impact-end", "data"])
+    assert args.impact_end_s is None and not hasattr(args, "collapse_s")  # function's default
     with pytest.raises(SystemExit):
-        p.parse_args(["compare", "x.csv", "--out", "o", "--collapse-s", "soon"])
-
-
-@dataclass
-class _FakeResult:
-    path: Path
-    trajectory: Trajectory
+        p.parse_args(["compare", "x.csv", "--out", "o", "--collapse", "soon"])
 
 
 def test_report_simulate_runs_a_matching_simulation(exp_trajs, tmp_path, main, monkeypatch):
     calls = []
 
-    def run_drop(*, v0_m_s, out, preset, duration_s, seed, snapshot_times_s):
+    @functools.wraps(simulate.run_drop)  # the same signature, for the command line
+    def run_drop(v0_m_s, *, out, preset, duration_s, seed, snapshot_times_s, progress):
         calls.append({"v0_m_s": v0_m_s, "preset": preset, "duration_s": duration_s,
                       "seed": seed, "snapshot_times_s": snapshot_times_s})
         path = write_synthetic_run(out, v0_m_s, snapshot_times_s=snapshot_times_s, seed=seed,
                                    n_in=300, t_end_s=duration_s)
-        return _FakeResult(path, read_trajectory(path))
+        return read_run(path)
 
-    monkeypatch.setitem(sys.modules, "simulate", types.SimpleNamespace(run_drop=run_drop))
+    monkeypatch.setattr(simulate, "run_drop", run_drop)
     out = tmp_path / "rep"
     rc = main(["report", str(exp_trajs[0]), "--simulate", "--out", str(out), "--preset",
-               "small", "--seed", "3", "--duration-s", "0.22", "--no-force-laws",
+               "small", "--seed", "3", "--duration", "0.22", "--no-force-laws",
                "--no-progress"])
     assert rc == 0
     assert calls == [{"v0_m_s": pytest.approx(1.12), "preset": "small", "duration_s": 0.22,

@@ -13,11 +13,12 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from compare._runs import Run, load_inputs, on_surface_clock, read_run
+from compare._runs import load_inputs, on_surface_clock
+from compare._runs import read_run_input as read_run
 from compare._synthetic import synthetic_trajectory, write_synthetic_run
 from compare.analysis import analyse, compare_runs
 from compare.report import write_report
-from compare.schema import Trajectory, surface_crossing_s, write_trajectory
+from granimpact.formats import Run, Trajectory, surface_crossing_s, write_trajectory
 
 LEAD_S = 0.00213  # first contact to the mean-surface crossing, not on the sample grid
 
@@ -35,7 +36,7 @@ def test_simulation_clock_is_moved_to_the_surface_crossing(tmp_path):
     assert np.interp(0.0, d["t_s"], d["y_m"]) == pytest.approx(0.0, abs=2.38 / rate)
     # Snapshots and contacts move with the trajectory; the producer's snapshot for
     # 0.02 s still serves for 0.02 s, labelled with its time on the common clock.
-    assert [t for t, _ in run.snapshots] == pytest.approx(
+    assert list(run.snapshot_times_s) == pytest.approx(
         [t - run.t_shift_s for t in (0.02, 0.05, 0.12, 0.20)])
     assert run.snapshot_near(0.02)["t_s"] == pytest.approx(0.02 - run.t_shift_s)
     c = run.contacts()
@@ -88,8 +89,8 @@ def test_overlays_and_windows_use_the_common_clock(tmp_path):
     assert ps["y_c_m"] == pytest.approx(pe["y_c_m"], abs=1e-6)
     assert ps["decel_m_s2"] == pytest.approx(pe["decel_m_s2"], rel=1e-6)
     # Without the shift the simulation's window would start 2 ms into penetration.
-    own = analyse([Run(sim.name, Trajectory(pd.read_csv(csv_sim), sim.run.meta, "own"),
-                       csv_sim, t_shift_s=0.0)], force_laws=False, progress=False)
+    own = analyse([Run(Trajectory(pd.read_csv(csv_sim), sim.run.meta, "own"), csv_sim,
+                       sim.name, clock="surface")], force_laws=False, progress=False)
     y_own = own.runs[0].penetration.parabola["y_c_m"]
     y_then = pe["y_c_m"] - pe["v_c_m_s"] * LEAD_S - 0.5 * pe["decel_m_s2"] * LEAD_S**2
     assert y_own == pytest.approx(y_then, abs=3e-5)

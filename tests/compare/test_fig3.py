@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pytest
 
-from compare._runs import read_run
+from compare._runs import read_run_input as read_run
 from compare.analysis import analyse
 
 

@@ -16,7 +16,7 @@ from compare.fits import (
     mean_force,
     stopping_time,
 )
-from compare.schema import Trajectory
+from granimpact.formats import Trajectory
 
 G = 9.81
 

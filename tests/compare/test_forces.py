@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from compare._runs import read_run
+from compare._runs import read_run_input as read_run
 from compare._synthetic import force_density, sample_forces, synthetic_snapshot
 from compare.forces import (
     compare_distributions,

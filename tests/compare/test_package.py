@@ -9,7 +9,7 @@ import compare
 
 
 def test_import_is_light():
-    code = ("import sys, compare, compare.schema; "
+    code = ("import sys, compare, granimpact.formats; "
             "heavy = [m for m in sys.modules if m.split('.')[0] in ('scipy', 'matplotlib')]; "
             "print(','.join(heavy))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,

@@ -8,12 +8,13 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from compare._runs import load_inputs, read_run, read_snapshot
+from compare._runs import load_inputs
+from compare._runs import read_run_input as read_run
 from compare._synthetic import synthetic_trajectory, write_synthetic_run
 from compare.analysis import analyse_forces
 from compare.forces import force_distribution
-from compare.schema import write_trajectory
 from granimpact.errors import InputError
+from granimpact.formats import read_snapshot, write_trajectory
 
 
 def _one_line(exc) -> str:
@@ -26,7 +27,7 @@ def test_read_run_folder(sim_runs):
     run = read_run(sim_runs[1])
     assert run.source == "simulation"
     assert run.v0_m_s == pytest.approx(1.12)
-    assert [t for t, _ in run.snapshots] == [0.02, 0.05, 0.12, 0.20]
+    assert run.snapshot_times_s == (0.02, 0.05, 0.12, 0.20)
     assert run.contacts_path.name == "projectile_contacts.csv"
     snap = run.snapshot_near(0.05)
     assert snap["t_s"] == pytest.approx(0.05)

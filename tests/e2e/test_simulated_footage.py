@@ -13,7 +13,7 @@ from granimpact.cli import main
 def film(tmp_path_factory):
     d = tmp_path_factory.mktemp("film")
     assert main(["simulate", "--v0", "0.8", "--preset", "tiny", "--duration", "0.06",
-                 "--frames", "0.001", "--contact-window", "none", "--out", str(d / "run"),
+                 "--frames", "0.001", "--contact-windows", "none", "--out", str(d / "run"),
                  "--no-progress"]) == 0
     assert main(["footage", str(d / "run"), "--out", str(d / "drop.avi"), "--px-per-cm", "20",
                  "--height", "160", "--pre-impact", "0.02", "--no-progress"]) == 0
@@ -54,7 +54,7 @@ def test_tracker_recovers_the_simulated_path(film):
 
 def test_footage_needs_recorded_frames(tmp_path, capsys):
     assert main(["simulate", "--v0", "0.5", "--preset", "tiny", "--duration", "0.002",
-                 "--contact-window", "none", "--out", str(tmp_path / "run"),
+                 "--contact-windows", "none", "--out", str(tmp_path / "run"),
                  "--no-progress"]) == 0
     capsys.readouterr()
     rc = main(["footage", str(tmp_path / "run"), "--out", str(tmp_path / "x.avi")])

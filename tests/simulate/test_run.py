@@ -8,8 +8,8 @@ import pandas as pd
 import pytest
 
 import simulate.simulation as simmod
-from compare.schema import read_trajectory
-from simulate import Simulation, read_run, run_drop
+from granimpact.formats import read_run, read_trajectory
+from simulate import Simulation, run_drop
 
 V0 = 0.6
 
@@ -36,7 +36,7 @@ def test_run_folder_follows_the_documented_format(run):
     assert list(traj.data.columns[:5]) == ["t_s", "y_m", "v_m_s", "a_m_s2", "F_N"]
     assert [s["t_s"] for s in meta["snapshots"]] == [0.0, 0.01, 0.02]
     again = read_run(p)
-    assert len(again.snapshots) == 3 and len(again.contacts) == len(run.contacts)
+    assert len(again.snapshots) == 3 and len(again.contacts()) == len(run.contacts())
 
 
 def test_impact_is_at_t0_with_v0(run):
@@ -57,7 +57,7 @@ def test_impact_is_at_t0_with_v0(run):
 
 
 def test_contact_forces_add_up_to_the_drag(run):
-    c = run.contacts
+    c = run.contacts()
     assert c.t_s.min() > 0.004 - 1e-9 and c.t_s.max() <= 0.007 + 1e-9
     total = c.groupby(c.t_s.round(9)).fy_N.sum()
     d = run.trajectory.data
@@ -68,7 +68,7 @@ def test_contact_forces_add_up_to_the_drag(run):
 
 def test_snapshots_hold_forces_consistently(run):
     touching = 0
-    for s in run.snapshots:
+    for s in (snap.load() for snap in run.snapshots):
         n = s["x_m"].size
         assert n == 300
         # per-grain sum of |normal force| equals the sum over that grain's contacts
@@ -82,7 +82,7 @@ def test_snapshots_hold_forces_consistently(run):
         touching += np.count_nonzero(j == n)
     assert touching > 0  # the projectile is among the contacts of some snapshot
     # the weight of the bed is carried by the floor (static at t = 0)
-    s0 = run.snapshots[0]
+    s0 = run.snapshots[0].load()
     floor = s0["contact_fn_N"][s0["contact_j"] == -3].sum()
     weight = 9.81 * np.sum(run.meta["config"]["bed"]["m_small_kg"] * 252 +
                            run.meta["config"]["bed"]["m_large_kg"] * 48)

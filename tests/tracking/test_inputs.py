@@ -1,6 +1,5 @@
-"""Bad input, file formats and the command line (through tracking._cli.register)."""
+"""Bad input, file formats and the command line (granimpact track)."""
 
-import argparse
 import json
 from pathlib import Path
 
@@ -8,25 +7,18 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from compare.schema import read_trajectory
 from granimpact.errors import InputError
+from granimpact.formats import read_trajectory
 from tracking import open_frames, render_drop, track_video, write_frame_folder, write_video
-from tracking._cli import register
 
 SAMPLE = Path(__file__).resolve().parents[2] / "sample_data" / "drop_v238.avi"
 
 
 def run_cli(argv, capsys):
-    """Parse and run like granimpact.cli.main: InputError -> one line, status 2."""
-    parser = argparse.ArgumentParser(prog="granimpact")
-    sub = parser.add_subparsers(dest="command")
-    register(sub)
-    args = parser.parse_args(argv)
-    try:
-        rc = args.func(args)
-    except InputError as exc:
-        print(f"granimpact {args.command}: error: {exc}", file=__import__("sys").stderr)
-        rc = 2
+    """granimpact.cli.main: InputError -> one line, status 2."""
+    from granimpact.cli import main
+
+    rc = main(argv)
     out = capsys.readouterr()
     return rc, out.out, out.err
 

@@ -36,8 +36,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from granimpact._io import atomic_path, write_json
 from granimpact.errors import InputError
+from granimpact.formats._atomic import atomic_path, write_json
 
 SCHEMA_VERSION = 1
 
@@ -232,7 +232,7 @@ def write_trajectory(path, data: pd.DataFrame, meta: dict) -> tuple[Path, Path]:
     with atomic_path(path) as tmp:
         data[cols].to_csv(tmp, index=False, float_format="%.10g")
     side = sidecar_path(path)
-    write_json(side, _jsonable(meta))
+    write_json(side, meta)
     return path, side
 
 
@@ -276,18 +276,34 @@ def read_trajectory(path) -> Trajectory:
         raise InputError(str(exc).replace(f"{name}:", f"{path}:", 1)) from None
 
 
-def _jsonable(obj):
-    """Convert numpy scalars and arrays inside ``obj`` to plain JSON types."""
-    if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, Path):
-        return str(obj)
-    if isinstance(obj, float) and not np.isfinite(obj):
-        return None
-    return obj
+def as_table(obj) -> tuple[pd.DataFrame, str]:
+    """The trajectory table of a :class:`Trajectory`, a run or a DataFrame, and its name.
+
+    Every analysis function accepts any of the three; this is how it takes
+    the table.
+
+    Parameters
+    ----------
+    obj : Trajectory, Run or pandas.DataFrame
+        A run is anything with a ``trajectory`` attribute and a ``name``
+        (:class:`granimpact.formats.Run`).
+
+    Returns
+    -------
+    (pandas.DataFrame, str)
+
+    Raises
+    ------
+    InputError
+        For anything else.
+    """
+    if isinstance(obj, Trajectory):
+        return obj.data, obj.name
+    if isinstance(getattr(obj, "trajectory", None), Trajectory):
+        return obj.trajectory.data, obj.name
+    if isinstance(obj, pd.DataFrame):
+        return obj, "trajectory"
+    raise InputError(
+        f"expected a Trajectory, a Run or a DataFrame, got {type(obj).__name__}; read files "
+        "with granimpact.formats.read_trajectory or read_run."
+    )

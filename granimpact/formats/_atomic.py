@@ -1,18 +1,25 @@
-"""Atomic writes: nothing half-written is ever left under a final name.
+"""Atomic writes and JSON: nothing half-written is ever left under a final name.
 
 Every writer in the toolkit writes to a temporary name in the destination
 folder, then renames it into place (``os.replace`` is atomic on one file
 system). A failure part-way leaves the old file, or no file, never a torn one.
+JSON is written strict: numpy scalars and arrays become plain numbers and
+lists, paths strings, and NaN or infinities ``null``.
 """
 
 from __future__ import annotations
 
 import contextlib
 import json
+import math
 import os
 import shutil
 import tempfile
 from pathlib import Path
+
+import numpy as np
+
+from granimpact.errors import InputError
 
 
 def _umask() -> int:
@@ -50,10 +57,37 @@ def atomic_path(path, *, suffix=None):
         raise
 
 
-def write_json(path, obj):
-    """Write ``obj`` as indented JSON to ``path`` atomically."""
+def to_jsonable(obj):
+    """``obj`` in plain JSON types: the one converter every JSON file goes through.
+
+    Dicts (keys as strings), lists and tuples are converted item by item;
+    numpy arrays become lists, numpy scalars Python numbers, paths strings,
+    and NaN or infinite floats ``None`` (strict JSON has no NaN).
+
+    Examples
+    --------
+    >>> to_jsonable({"a": np.float64(1.5), "b": np.array([1, 2]), 3: float("nan")})
+    {'a': 1.5, 'b': [1, 2], '3': None}
+    """
+    if isinstance(obj, dict):
+        return {str(k): to_jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple, np.ndarray)):
+        return [to_jsonable(v) for v in obj]
+    if isinstance(obj, np.generic):
+        obj = obj.item()
+    if isinstance(obj, Path):
+        return str(obj)
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    return obj
+
+
+def write_json(path, obj) -> Path:
+    """Write ``obj`` (through :func:`to_jsonable`) as indented JSON to ``path``, atomically."""
+    path = Path(path)
     with atomic_path(path) as tmp:
-        tmp.write_text(json.dumps(obj, indent=2, sort_keys=False) + "\n")
+        tmp.write_text(json.dumps(to_jsonable(obj), indent=2, allow_nan=False) + "\n")
+    return path
 
 
 @contextlib.contextmanager
@@ -80,3 +114,25 @@ def atomic_dir(path):
     os.replace(tmp, path)
     if old is not None:
         shutil.rmtree(old, ignore_errors=True)
+
+
+def check_out_dir(out) -> Path:
+    """Refuse an output folder that is a file or cannot be written, before any work.
+
+    Raises
+    ------
+    InputError
+        If ``out`` is an existing file, or its nearest existing parent is not a
+        writable folder.
+    """
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise InputError(f"--out {out} is a file; give a folder (it would hold several files).")
+    parent = out
+    while not parent.exists():
+        parent = parent.parent
+    if not parent.is_dir():
+        raise InputError(f"--out {out}: {parent} is a file, so the folder cannot be made.")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise InputError(f"--out {out}: {parent} is not writable; choose another folder.")
+    return out

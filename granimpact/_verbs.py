@@ -1,0 +1,224 @@
+"""The verbs of the ``granimpact`` command line, each a thin shell over one function.
+
+Every verb names the public function it calls and the options of
+:data:`granimpact.options.VOCABULARY` it takes; the defaults are the
+function's. Each ends with one line saying what it did and where it wrote
+(a JSON line instead with ``--json``).
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+
+from granimpact.errors import InputError
+from granimpact.options import Parser, add_options, keywords
+
+
+def _done(args, sentence: str, record: dict) -> int:
+    """Print the verb's last line: the sentence, or with ``--json`` the record."""
+    if getattr(args, "json", False):
+        print(json.dumps(record, default=str))
+    else:
+        print(sentence)
+    return 0
+
+
+def _verb(sub, name: str, *, help: str, description: str) -> Parser:
+    return sub.add_parser(name, help=help, description=description, allow_abbrev=False)
+
+
+# ------------------------------------------------------------------ track
+def _track(args) -> int:
+    import tracking
+
+    results = tracking.track_videos(args.videos, **keywords(args))
+    failed = []
+    for r in results:
+        for w in r.warnings:
+            print(f"granimpact track: warning: {w}", file=sys.stderr)
+        if r.ok:
+            m = r.trajectory.meta
+            print(f"{r.name}: v0 = {m['v0_m_s']:.4f} +- {m['v0_err_m_s']:.4f} m/s, "
+                  f"impact at frame {m['impact_frame']:.2f}, g_fit = {m['g_fit_m_s2']:.2f} "
+                  f"m/s^2, {m['frames_found']}/{m['frames_read']} frames tracked")
+        else:
+            failed.append(r)
+    if failed:
+        def reason(r):
+            return r.reason if r.reason.startswith(r.name) else f"{r.name}: {r.reason}"
+
+        if len(failed) == 1 and len(results) == 1:
+            raise InputError(reason(failed[0]))
+        raise InputError(f"{len(failed)} of {len(results)} videos gave no trajectory: "
+                         + "; ".join(reason(r) for r in failed))
+    files = [f for r in results for f in r.files]
+    return _done(args, f"wrote {len(results)} trajectory(ies) to {args.out}/ "
+                       f"({', '.join(f for f in files if f.endswith('.csv'))})",
+                 {"out": args.out, "files": files})
+
+
+def _register_track(sub) -> None:
+    import tracking
+
+    p = _verb(sub, "track", help="track the projectile in high-speed footage",
+              description="Track the projectile in each VIDEO (AVI, MP4, MOV, or a folder of "
+                          "numbered TIFF/PNG frames) and write OUT/<stem>.csv and "
+                          "OUT/<stem>.json: y(t) of the projectile's bottom below the initial "
+                          "bed surface, t = 0 at impact, v0 and the fitted g.")
+    p.add_argument("videos", nargs="+", metavar="VIDEO", help="video files or frame folders")
+    add_options(p, tracking.track_videos, "--fps", "--out", "--diameter-cm", "--px-per-cm",
+                "--surface-y-px", "--polarity", "--savgol-window", "--overlay", "--workers",
+                "--no-progress", "--json")
+    p.set_defaults(func=_track)
+
+
+# ------------------------------------------------------------------ simulate
+def _simulate(args) -> int:
+    import simulate
+
+    run = simulate.run_drop(**keywords(args))
+    m = run.meta
+    return _done(args, f"wrote {run.path}/: {m['steps']:,} steps in {m['wall_s']:.1f} s, "
+                       f"{len(run.snapshots)} snapshot(s); v0 = {m['v0_m_s']:g} m/s",
+                 {"out": str(run.path), "v0_m_s": m["v0_m_s"], "steps": m["steps"],
+                  "wall_s": m["wall_s"], "snapshots": list(run.snapshot_times_s)})
+
+
+def _footage(args) -> int:
+    import simulate
+
+    path = simulate.render_footage(args.run, **keywords(args))
+    return _done(args, f"wrote {path} and {path.with_suffix('.json').name} (the true path)",
+                 {"out": str(path), "sidecar": str(path.with_suffix(".json"))})
+
+
+def _bed(args) -> int:
+    import simulate
+
+    bed = simulate.prepare_preset_bed(**keywords(args))
+    info = {k: v for k, v in bed.info.items() if k != "settle"}
+    where = f"; wrote {args.out}" if getattr(args, "out", None) else " (in the cache)"
+    return _done(args, f"bed of {bed.n:,} grains: area fraction {info['area_fraction']:.3f}, "
+                       f"{info['height_m'] * 100:.1f} cm tall{where}",
+                 {"grains": bed.n, "out": getattr(args, "out", None), **info})
+
+
+def _bench(args) -> int:
+    import simulate
+
+    r = simulate.bench(**keywords(args))
+    return _done(args, f"{r['particles']:,} bodies, {r['steps']} steps on {r['threads']} "
+                       f"thread(s): {r['ns_per_particle_step']:.1f} ns per particle-step",
+                 r)
+
+
+def _register_simulate(sub) -> None:
+    import simulate
+
+    p = _verb(sub, "simulate", help="run the paper's MD model for one drop",
+              description="Drop the projectile into a prepared bed and record the run folder "
+                          "(trajectory, snapshots, projectile contacts).")
+    add_options(p, simulate.run_drop, "--v0", "--out", "--preset", "--duration", "--dt",
+                "--seed", "--snapshots", "--contact-windows", "--record-interval",
+                "--damping", "--tangential", "--bed", "--frames", "--no-progress", "--json",
+                required=("--out",))
+    p.set_defaults(func=_simulate)
+
+    p = _verb(sub, "footage", help="film a simulated run as a high-speed camera would",
+              description="Render a run recorded with --frames as a video the tracker reads, "
+                          "with the true path in a JSON sidecar.")
+    p.add_argument("run", help="run folder (simulated with --frames)")
+    add_options(p, simulate.render_footage, "--out", "--px-per-cm", "--pre-impact", "--width",
+                "--height", "--overwrite", "--no-progress", "--json")
+    p.set_defaults(func=_footage)
+
+    p = _verb(sub, "bed", help="prepare (or take from the cache) a settled bed",
+              description="Place grains loosely and settle them under gravity to rest; "
+                          "cached by their parameters.")
+    add_options(p, simulate.prepare_preset_bed, "--preset", "--seed", "--out", "--no-progress",
+                "--json")
+    p.set_defaults(func=_bed)
+
+    p = _verb(sub, "bench", help="time the simulator on a preset's bed",
+              description="Run the bed with a moving projectile; report ns per particle-step.")
+    add_options(p, simulate.bench, "--steps", "--preset", "--threads", "--grains", "--v0",
+                "--json")
+    p.set_defaults(func=_bench)
+
+
+# ------------------------------------------------------------------ compare, report
+_ANALYSIS = ("--impact-end", "--collapse", "--spectrum-quantity", "--rate-hz", "--band-hz",
+             "--force-times", "--no-force-laws", "--projectile-mass-g")
+
+
+def _compare(args) -> int:
+    import compare
+
+    comp = compare.compare_runs(args.inputs, **keywords(args))
+    lines = []
+    for src, fit in comp.alpha_by_source.items():
+        lines.append(f"{src}: alpha = {fit['alpha_s_per_cm']:.5f} +- "
+                     f"{fit.err('alpha_s_per_cm'):.5f} s/cm" if fit else f"{src}: {fit.reason}")
+    return _done(args, f"{len(comp.runs)} run(s); {'; '.join(lines)}; wrote "
+                       f"{args.out}/summary.json, runs.csv"
+                       f"{' and figures/' if comp.figures else ''}",
+                 {"out": args.out, "runs": len(comp.runs), "files": comp.files})
+
+
+def _report(args) -> int:
+    from granimpact import pipeline
+
+    page = pipeline.report(args.experiments, **keywords(args))
+    return _done(args, f"wrote {page} (open it in a browser)", {"out": str(page)})
+
+
+def _register_compare(sub) -> None:
+    import compare
+    from granimpact import pipeline
+
+    p = _verb(sub, "compare", help="fit what the paper fits, for trajectories and runs",
+              description="Fit regimes, constant deceleration, alpha, stopping times, the drag "
+                          "spectrum, force laws and force distributions; write summary.json, "
+                          "runs.csv and the paper's figures.")
+    p.add_argument("inputs", nargs="+", metavar="TRAJ_OR_RUN",
+                   help="trajectory CSVs (with their JSON sidecars) and simulation run folders")
+    add_options(p, (compare.compare_runs, compare.analyse), "--out", "--no-figures",
+                *_ANALYSIS, "--no-progress", "--json")
+    p.set_defaults(func=_compare)
+
+    p = _verb(sub, "report", help="write a self-contained HTML report: experiment against "
+                                  "simulation and the paper",
+              description="Analyse experiments (and simulations), then write OUT/index.html "
+                          "with the figures embedded, the table against the paper's numbers "
+                          "and every fit.")
+    p.add_argument("experiments", nargs="+", metavar="EXPERIMENT",
+                   help="trajectory CSVs of the experiments (or run folders)")
+    add_options(p, (pipeline.report, compare.analyse), "--out", "--sim", *_ANALYSIS,
+                "--no-progress", "--json", nargs={"--sim": "+"})
+    add_options(p, pipeline.report, "--simulate", "--preset", "--seed", "--duration",
+                "--snapshots", group="matched simulation (--simulate)")
+    p.set_defaults(func=_report)
+
+
+# ------------------------------------------------------------------ demo
+def _demo(args) -> int:
+    from granimpact import pipeline
+
+    manifest = pipeline.demo(**keywords(args))
+    page = manifest["steps"][-1]["output"]
+    return _done(args, f"demo done in {manifest['wall_s']:.0f} s: open {page}", manifest)
+
+
+def _register_demo(sub) -> None:
+    from granimpact import pipeline
+
+    p = _verb(sub, "demo", help="run the main job on the bundled sample",
+              description="Track the sample video, simulate the matching impact, fit both and "
+                          "write the report.")
+    add_options(p, pipeline.demo, "--out", "--preset", "--duration", "--no-progress", "--json")
+    p.set_defaults(func=_demo)
+
+
+REGISTER = (_register_simulate, _register_track, _register_compare, _register_demo)
+"""Each adds its verbs to the subparsers, in help order."""

@@ -1,0 +1,69 @@
+"""The formats every part of the toolkit shares: trajectory, run folder, JSON.
+
+This is the neutral home that :mod:`tracking`, :mod:`simulate` and
+:mod:`compare` all import and that imports none of them (numpy and pandas
+only). Each format has one reader and one writer, here:
+
+- the **trajectory** (``NAME.csv`` + ``NAME.json``): :class:`Trajectory`,
+  :func:`read_trajectory`, :func:`write_trajectory`, :func:`validate`, and
+  :func:`as_table`, which every analysis function uses to accept a
+  Trajectory, a Run or a DataFrame;
+- the **simulation run folder**: :class:`Run` (also a run held in memory),
+  :class:`Snapshot`, :func:`read_run`, :func:`write_run`,
+  :func:`read_snapshot`, :func:`read_projectile_contacts`, :func:`read_frames`;
+- **JSON and atomic writes**: :func:`write_json` (strict JSON through
+  :func:`to_jsonable`), :func:`atomic_path`, :func:`atomic_dir`, and
+  :func:`check_out_dir`, which refuses an output folder that cannot be one.
+
+docs/formats.md describes the files.
+"""
+
+from granimpact.formats._atomic import (
+    atomic_dir,
+    atomic_path,
+    check_out_dir,
+    to_jsonable,
+    write_json,
+)
+from granimpact.formats._run import (
+    CONTACT_COLUMNS,
+    CONTACTS_FILE,
+    FRAME_KEYS,
+    FRAMES_FILE,
+    SNAPSHOT_DIR,
+    SNAPSHOT_KEYS,
+    Run,
+    Snapshot,
+    bare_run,
+    memory_run,
+    read_frames,
+    read_projectile_contacts,
+    read_run,
+    read_snapshot,
+    write_run,
+)
+from granimpact.formats._trajectory import (
+    OPTIONAL,
+    REQUIRED,
+    SCHEMA_VERSION,
+    SOURCES,
+    UNITS,
+    Trajectory,
+    as_table,
+    read_trajectory,
+    sidecar_path,
+    surface_crossing_s,
+    tool_version,
+    validate,
+    write_trajectory,
+)
+
+__all__ = [
+    "CONTACTS_FILE", "CONTACT_COLUMNS", "FRAMES_FILE", "FRAME_KEYS", "OPTIONAL", "REQUIRED",
+    "Run", "SCHEMA_VERSION", "SNAPSHOT_DIR", "SNAPSHOT_KEYS", "SOURCES", "Snapshot",
+    "Trajectory", "UNITS", "as_table", "atomic_dir", "atomic_path", "bare_run",
+    "check_out_dir", "memory_run",
+    "read_frames", "read_projectile_contacts", "read_run", "read_snapshot", "read_trajectory",
+    "sidecar_path", "surface_crossing_s", "to_jsonable", "tool_version", "validate",
+    "write_json", "write_run", "write_trajectory",
+]
