@@ -71,6 +71,19 @@ class RunAnalysis:
     def name(self) -> str:
         return self.run.name
 
+    @property
+    def label(self) -> str:
+        """The run named by its source, as every table and legend shows it.
+
+        ``"drop1 (tracking)"``, ``"drop1 (simulation, paper bed, v0 = 2.379 m/s)"``.
+        """
+        run = self.run
+        if run.source != "simulation":
+            return f"{run.name} ({run.source})"
+        preset = (run.meta.get("config") or {}).get("preset")
+        bed = f"{preset} bed, " if preset else ""
+        return f"{run.name} (simulation, {bed}v0 = {run.v0_m_s:.4g} m/s)"
+
     def row(self) -> dict:
         """One flat row of ``runs.csv`` (SI units in the names)."""
         pen, w = self.penetration, self.spectrum["whittle"]
@@ -79,7 +92,8 @@ class RunAnalysis:
         best = min((k for k, f in fl.items() if f.ok), key=lambda k: fl[k].stats["aic"],
                    default="")
         return {
-            "name": self.name, "source": self.run.source, "v0_m_s": self.run.v0_m_s,
+            "name": self.name, "label": self.label, "source": self.run.source,
+            "v0_m_s": self.run.v0_m_s,
             "t_shift_s": self.run.t_shift_s, "clock_reason": self.run.clock_reason,
             "a_m_s2": pen.decel_m_s2, "a_err_m_s2": pen.decel_err_m_s2,
             "a_line_m_s2": pen.line.get("decel_m_s2"),
@@ -160,11 +174,11 @@ class Comparison:
     Attributes
     ----------
     runs : list of RunAnalysis
-    alpha : FitResult
-        ``a = alpha v0 g`` over every run.
     alpha_by_source : dict of str -> FitResult
-    depth : FitResult
-        Penetration depth against v0.
+        ``a = alpha v0 g`` over the runs of each source (``"tracking"``,
+        ``"simulation"``); experiment and simulation are never pooled.
+    depth_by_source : dict of str -> FitResult
+        Penetration depth against v0, per source.
     forces : ForceAnalysis
     settings : dict
     files : list of str
@@ -174,9 +188,8 @@ class Comparison:
     """
 
     runs: list
-    alpha: FitResult
     alpha_by_source: dict
-    depth: FitResult
+    depth_by_source: dict
     forces: ForceAnalysis
     settings: dict
     files: list = field(default_factory=list)
@@ -199,7 +212,6 @@ class Comparison:
             row["path"] = str(r.run.path)
             row["fits"] = [f.to_dict() for f in r.fit_results()]
             rows.append(row)
-        a = self.alpha
         fa = self.forces
         force_block = {"ok": fa.ok, "reason": fa.reason}
         if fa.ok:
@@ -228,13 +240,13 @@ class Comparison:
                 "parabola fit of y(t); a_err_m_s2 its error for white noise in y plus drag "
                 "fluctuations, from the window's higher polynomial modes (fit_penetration). "
                 "beta is the Whittle fit of the acceleration spectrum A f^-beta + C."),
-            "alpha_s_per_cm": a.get("alpha_s_per_cm"),
-            "alpha_err_s_per_cm": a.err("alpha_s_per_cm"),
-            "alpha_s_per_m": a.get("alpha_s_per_m"),
-            "t_stop_s": a.get("t_stop_s"), "t_stop_err_s": a.err("t_stop_s"),
-            "alpha_fit": a.to_dict(),
             "alpha_by_source": {k: f.to_dict() for k, f in self.alpha_by_source.items()},
-            "depth_fit": self.depth.to_dict(),
+            "alpha_s_per_cm_by_source": {
+                k: {"value": f.get("alpha_s_per_cm"), "err": f.err("alpha_s_per_cm"),
+                    "t_stop_s": f.get("t_stop_s"), "t_stop_err_s": f.err("t_stop_s"),
+                    "runs": f.n}
+                for k, f in self.alpha_by_source.items()},
+            "depth_by_source": {k: f.to_dict() for k, f in self.depth_by_source.items()},
             "forces": force_block,
             "paper": {k: list(v) if isinstance(v, tuple) else v for k, v in PAPER.items()},
             "settings": self.settings,
@@ -434,16 +446,14 @@ def analyse(inputs, *, impact_end_s=PAPER_IMPACT_END_S, collapse_s=PAPER_COLLAPS
                         spectrum_quantity=spectrum_quantity, rate_hz=rate, band_hz=band_hz,
                         force_laws=force_laws)
             for r in tqdm(runs, desc="compare", unit="run", disable=disable, file=sys.stderr)]
-    v0 = [r.run.v0_m_s for r in done]
-    dec = [r.penetration.decel_m_s2 for r in done]
-    err = [r.penetration.decel_err_m_s2 for r in done]
-    alpha = fits.fit_alpha(v0, dec, err)
-    by_source = {}
+    by_source, depth = {}, {}
     for src in sorted({r.run.source for r in done}):
-        sel = [i for i, r in enumerate(done) if r.run.source == src]
-        by_source[src] = fits.fit_alpha([v0[i] for i in sel], [dec[i] for i in sel],
-                                        [err[i] for i in sel])
-    depth = fits.fit_depth_vs_v0(v0, [r.stopping.get("depth_m") for r in done])
+        sel = [r for r in done if r.run.source == src]
+        by_source[src] = fits.fit_alpha([r.run.v0_m_s for r in sel],
+                                        [r.penetration.decel_m_s2 for r in sel],
+                                        [r.penetration.decel_err_m_s2 for r in sel])
+        depth[src] = fits.fit_depth_vs_v0([r.run.v0_m_s for r in sel],
+                                          [r.stopping.get("depth_m") for r in sel])
     fa = analyse_forces(runs, times_s=force_times_s)
     settings = {"clock": "t = 0 at the mean-surface crossing (y_m = 0)",
                 "impact_end_s": impact_end_s, "collapse_s": collapse_s,
@@ -452,7 +462,7 @@ def analyse(inputs, *, impact_end_s=PAPER_IMPACT_END_S, collapse_s=PAPER_COLLAPS
                 "force_times_s": list(force_times_s) if force_times_s is not None else None,
                 "force_laws": force_laws, "g_m_s2": fits.G_M_S2,
                 "projectile_mass_kg": projectile_mass_kg}
-    return Comparison(done, alpha, by_source, depth, fa, settings)
+    return Comparison(done, by_source, depth, fa, settings)
 
 
 def write_outputs(comp: Comparison, out, *, figures: bool = True) -> Comparison:
@@ -494,7 +504,7 @@ def compare_runs(inputs, *, out, figures: bool = True, **options) -> Comparison:
     Example
     -------
     >>> comp = compare_runs(["drop1.csv", "runs/v238"], out="cmp")      # doctest: +SKIP
-    >>> comp.alpha["alpha_s_per_cm"]                                    # doctest: +SKIP
+    >>> comp.alpha_by_source["simulation"]["alpha_s_per_cm"]            # doctest: +SKIP
     0.0064
     """
     comp = analyse(inputs, **options)

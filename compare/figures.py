@@ -2,18 +2,27 @@
 
 Pica Ciamarra et al. (PRL 92, 194301, 2004):
 
-- Fig. 1 a snapshot of the bed, each grain shaded by its summed normal force;
-- Fig. 2 y(t) and v(t), experiment as points and simulation as lines,
-  velocities shifted 30 cm/s per run, with the inset a/g against v0;
-- Fig. 3 the force on the projectile against time with the regime lines and
-  the spectrum inset;
+- Fig. 1 snapshots of the bed, each grain shaded by its summed normal force,
+  with a colour bar;
+- Fig. 2 (a) y(t) and (b) v(t), experiment as points and simulation as lines,
+  velocities shifted 30 cm/s per run, (c) a/g against v0 with the alpha line
+  of each source;
+- Fig. 3 (a) the force on the projectile against time with the regime lines,
+  the experiment's m (g - a) beside the simulation's when its mass is known,
+  (b) the acceleration spectrum with its power-law fit;
 - Fig. 4 the vertical force of every grain in contact with the projectile
-  over a window;
-- Fig. 5 P(F) at four times with the F* inset.
+  against the projectile's depth, the time on the top axis;
+- Fig. 5 (a) P(F) at four times, (b) F* against v0.
 
-Each is written as PNG and SVG in the paper's units (cm, cm/s, mN). A figure
-that cannot be drawn (no simulation run, no snapshots) is a :class:`Figure`
-that is false with the reason.
+The paper draws (c) of Figs. 2, 3 and 5 as insets; here they are panels of
+their own, so that nothing covers the data. Each figure is written as PNG
+and SVG in the paper's units (cm, cm/s, mN), sized to be shown at its
+natural size in the report with no text below 8 pt, and checked for text
+that overlaps other text or other panels (:func:`layout_overlaps`). A figure
+that cannot be drawn is a :class:`Figure` that is false with the reason.
+
+Figures are drawn on :class:`matplotlib.figure.Figure` objects, not through
+pyplot: importing this module changes no backend and no global setting.
 """
 
 from __future__ import annotations
@@ -22,29 +31,44 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import matplotlib
+import numpy as np
+from matplotlib import colormaps
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.cm import ScalarMappable
+from matplotlib.collections import EllipseCollection
+from matplotlib.colors import Normalize
+from matplotlib.figure import Figure as MplFigure
+from matplotlib.patches import Circle
+from matplotlib.text import Text
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import matplotlib.ticker as mticker  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.collections import EllipseCollection  # noqa: E402
+from granimpact import constants as C
+from granimpact.formats import atomic_path
 
-from granimpact.formats import atomic_path  # noqa: E402
+#: Matplotlib settings of every figure (applied while it is drawn, then restored).
+STYLE = {"font.size": 9, "axes.titlesize": 9, "axes.labelsize": 9, "xtick.labelsize": 8,
+         "ytick.labelsize": 8, "legend.fontsize": 8, "figure.dpi": 120, "savefig.dpi": 120}
 
-_FIG1_TIMES_S = (0.016, 0.08, 0.15)
+#: Widest figure, in: at 120 dpi it fits the report's column (62rem) unscaled.
+MAX_WIDTH_IN = 8.0
+
 _SIM_STYLE = {"lw": 1.2}
 _EXP_STYLE = {"marker": "o", "ms": 3, "mfc": "none", "ls": "none"}
 
 
 @dataclass(frozen=True)
 class Figure:
-    """A drawn figure (``paths``: PNG then SVG) or the reason it was not drawn."""
+    """A drawn figure (``paths``: PNG then SVG) or the reason it was not drawn.
+
+    ``figure`` is the drawn :class:`matplotlib.figure.Figure`, kept for
+    inspection (tests check its layout).
+    """
 
     name: str
     ok: bool
     paths: tuple = field(default_factory=tuple)
     caption: str = ""
     reason: str = ""
+    figure: MplFigure | None = field(default=None, repr=False, compare=False)
 
     def __bool__(self) -> bool:
         return self.ok
@@ -54,16 +78,21 @@ class Figure:
         return self.paths[0] if self.paths else None
 
 
-def _save(fig, folder: Path, name: str, caption: str) -> Figure:
+def _new(width_in: float, height_in: float) -> MplFigure:
+    fig = MplFigure(figsize=(min(width_in, MAX_WIDTH_IN), height_in), layout="constrained")
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def _save(fig: MplFigure, folder: Path, name: str, caption: str) -> Figure:
     folder.mkdir(parents=True, exist_ok=True)
     paths = []
     for ext in ("png", "svg"):
         p = folder / f"{name}.{ext}"
         with atomic_path(p) as tmp:
-            fig.savefig(tmp, format=ext, dpi=120, bbox_inches="tight")
+            fig.savefig(tmp, format=ext)
         paths.append(p)
-    plt.close(fig)
-    return Figure(name, True, tuple(paths), caption)
+    return Figure(name, True, tuple(paths), caption, figure=fig)
 
 
 def _thin(*arrays, n=3000):
@@ -91,73 +120,122 @@ def _nearest(runs, v0):
     return min(runs, key=lambda r: abs(r.run.v0_m_s - v0)) if runs else None
 
 
-def fig1_snapshot(comp, folder) -> Figure:
-    """Fig. 1: the bed around the projectile at three times, grains shaded by ``fsum_N``."""
+def _force_series(ra):
+    """(t, F) of the force of the grains on the projectile, N, or None.
+
+    The simulation's ``F_N``; for a trajectory without it whose projectile
+    mass is known (tracked footage with ``projectile_mass_kg``), m (g - a).
+    """
+    d = ra.run.trajectory.data
+    t = d["t_s"].to_numpy()
+    if "F_N" in d.columns:
+        return t, d["F_N"].to_numpy()
+    mass = ra.run.meta.get("projectile_mass_kg")
+    if mass:
+        return t, float(mass) * (C.G_M_S2 - d["a_m_s2"].to_numpy())
+    return None
+
+
+# --------------------------------------------------------------------------- Fig. 1
+def fig1_snapshot(comp, folder, *, times_s=C.SNAPSHOT_TIMES_S) -> Figure:
+    """Fig. 1: the bed around the projectile at ``times_s``, grains shaded by ``fsum_N``.
+
+    The run nearest the paper's 1.12 m/s with snapshots is drawn. Each time
+    asked is shown by the snapshot the run took for it (within 2 ms, on the
+    simulation's clock or the common one); the panel says which.
+    """
     runs = _sim_runs(comp, need="snapshots")
     if not runs:
         return Figure("fig1", False, reason="no simulation run with snapshots among the inputs")
-    ra = _nearest(runs, 1.12)
-    snaps = ra.run.snapshots
+    ra = _nearest(runs, C.FIG5_V0_M_S)
+    run = ra.run
     picks = []
-    for t in _FIG1_TIMES_S:
-        k = int(np.argmin([abs(s.t_s - t) for s in snaps]))
-        if k not in picks:
-            picks.append(k)
-    fig, axes = plt.subplots(1, len(picks), figsize=(3.2 * len(picks), 3.4), squeeze=False)
-    for ax, k in zip(axes[0], picks, strict=True):
-        s = snaps[k].load()
+    for t in times_s:
+        k = run.snapshot_index(t)
+        if k is not None and k not in (p[1] for p in picks):
+            picks.append((t, k))
+    if not picks:
+        have = ", ".join(f"{t:.4g}" for t in run.snapshot_times_s)
+        return Figure("fig1", False, reason=f"run {ra.name} has no snapshot near "
+                      f"{', '.join(f'{t:g}' for t in times_s)} s (it has {have})")
+    snaps = [(t, run.snapshots[k].t_s, run.snapshots[k].load()) for t, k in picks]
+    ncol = 2 if len(snaps) == 4 else len(snaps)
+    nrow = -(-len(snaps) // ncol)
+    # one colour scale for every panel: the 98th percentile of the grains drawn
+    windows, vmax = [], 0.0
+    for _, _, s in snaps:
+        half = 6 * 2 * s["proj_r_m"]
+        m = np.abs(s["x_m"] - s["proj_x_m"]) < half
+        windows.append((half, m))
+        if np.any(m):
+            vmax = max(vmax, float(np.quantile(s["fsum_N"][m], 0.98)))
+    vmax = vmax or 1.0
+    norm = Normalize(0, vmax * 1e3)
+    cmap = colormaps["Greys"]
+    panel = 2.9
+    fig = _new(panel * ncol + 1.0, panel * nrow * 0.75 + 0.6)
+    axes = fig.subplots(nrow, ncol, squeeze=False).ravel()
+    for ax in axes[len(snaps):]:
+        ax.set_visible(False)
+    for ax, (asked, at, s), (half, m) in zip(axes, snaps, windows, strict=False):
         px, py, pr = s["proj_x_m"], s["proj_y_m"], s["proj_r_m"]
-        half = 6 * 2 * pr
-        m = np.abs(s["x_m"] - px) < half
-        f = s["fsum_N"][m]
-        vmax = np.quantile(f, 0.98) if f.size else 1.0
         ec = EllipseCollection(2 * s["r_m"][m] * 100, 2 * s["r_m"][m] * 100, 0, units="xy",
                                offsets=np.column_stack([s["x_m"][m], s["y_m"][m]]) * 100,
-                               offset_transform=ax.transData, cmap="Greys",
+                               offset_transform=ax.transData, cmap=cmap, norm=norm,
                                edgecolors="none")
-        ec.set_array(np.clip(f, 0, vmax))
-        ec.set_clim(0, vmax)
+        ec.set_array(np.clip(s["fsum_N"][m], 0, vmax) * 1e3)
         ax.add_collection(ec)
-        ax.add_patch(plt.Circle((px * 100, py * 100), pr * 100, color="tab:red", zorder=3))
+        ax.add_patch(Circle((px * 100, py * 100), pr * 100, color="tab:red", zorder=3))
         ax.set_xlim((px - half) * 100, (px + half) * 100)
         top = max(float(s.get("surface_y_m", py)), py + pr) * 100 + 2
-        bottom = max(top - 2 * half * 100, -0.5)  # no empty box below the floor
+        bottom = max(top - 1.5 * half * 100, -0.5)  # no empty box below the floor
         ax.set_ylim(bottom, top)
-        ratio = (top - bottom) / (2 * half * 100)
         ax.set_aspect("equal")
-        ax.set_title(f"{snaps[k].t_s:.3g} s", fontsize=9)
+        shown = f"t = {asked:g} s" if abs(at - asked) < 1e-6 else (
+            f"t = {asked:g} s ({at:.4f} s from the surface crossing)")
+        ax.set_title(shown)
         ax.set_xticks([])
         ax.set_yticks([])
-    fig.set_size_inches(3.2 * len(picks), 3.2 * ratio + 0.8)
-    fig.suptitle(f"{ra.name}: v0 = {ra.run.v0_m_s * 100:.0f} cm/s; shading: sum of normal "
-                 "forces on each grain", fontsize=9)
+    fig.colorbar(ScalarMappable(norm, cmap), ax=list(axes[:len(snaps)]), shrink=0.8,
+                 label="sum of normal forces on a grain (mN)")
+    fig.suptitle(f"{ra.label}")
     return _save(fig, Path(folder), "fig1",
-                 f"Fig. 1: snapshots of run {ra.name}, each grain shaded by the sum of the "
-                 "normal forces on it (force chains).")
+                 f"Fig. 1: snapshots of {ra.label} at the times asked of the simulation (its "
+                 "own clock, t = 0 at first contact; in brackets the time from the mean-surface "
+                 "crossing where the two differ), each grain shaded by the sum of the normal "
+                 "forces on it (force chains); the projectile in red.")
 
 
+# --------------------------------------------------------------------------- Fig. 2
 def fig2_trajectories(comp, folder) -> Figure:
-    """Fig. 2: y(t) and v(t) of every run, parabola fits dashed, with the alpha inset."""
+    """Fig. 2: (a) y(t), (b) v(t) of every run with parabola fits, (c) a/g against v0."""
     if not comp.runs:
         return Figure("fig2", False, reason="no run")
-    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(5.5, 7.5), sharex=True)
+    fig = _new(8.0, 6.2)
+    gs = fig.add_gridspec(2, 2, width_ratios=(1.7, 1.0))
+    ax1 = fig.add_subplot(gs[0, 0])
+    ax2 = fig.add_subplot(gs[1, 0], sharex=ax1)
+    ax3 = fig.add_subplot(gs[0, 1])
+    leg_ax = fig.add_subplot(gs[1, 1])
+    leg_ax.axis("off")
     order = sorted(comp.runs, key=lambda r: -r.run.v0_m_s)
-    colors = plt.cm.viridis(np.linspace(0, 0.9, len(order)))
+    colors = colormaps["viridis"](np.linspace(0, 0.9, len(order)))
     window = None
+    handles = []
     for k, (ra, c) in enumerate(zip(order, colors, strict=True)):
         d = ra.run.trajectory.data
         t = d["t_s"].to_numpy()
         y = d["y_m"].to_numpy() * 100
         v = d["v_m_s"].to_numpy() * 100 + 30 * k
-        label = f"{ra.name}, {ra.run.source} ({ra.run.v0_m_s * 100:.0f} cm/s)"
         if ra.run.source == "tracking":
             step = max(1, len(t) // 150)
-            ax1.plot(t[::step], y[::step], color=c, label=label, **_EXP_STYLE)
+            (h,) = ax1.plot(t[::step], y[::step], color=c, label=ra.label, **_EXP_STYLE)
             ax2.plot(t[::step], v[::step], color=c, **_EXP_STYLE)
         else:
             tt_, y_, v_ = _thin(t, y, v)
-            ax1.plot(tt_, y_, color=c, label=label, **_SIM_STYLE)
+            (h,) = ax1.plot(tt_, y_, color=c, label=ra.label, **_SIM_STYLE)
             ax2.plot(tt_, v_, color=c, **_SIM_STYLE)
+        handles.append(h)
         pb = ra.penetration.parabola
         if pb:
             window = pb.window
@@ -168,104 +246,134 @@ def fig2_trajectories(comp, folder) -> Figure:
     _regime_lines(ax1, window)
     _regime_lines(ax2, window)
     ax1.invert_yaxis()
+    ax1.tick_params(labelbottom=False)
     ax1.set_ylabel("y (cm)")
     ax2.set_ylabel("v + 30 k (cm/s)")
     ax2.set_xlabel("t (s)")
-    ax1.legend(fontsize=7, loc="lower left")
-    ax1.set_title("(a) depth", fontsize=9, loc="left")
-    ax2.set_title("(b) velocity, shifted 30 cm/s per run", fontsize=9, loc="left")
-    ins = ax2.inset_axes([0.6, 0.55, 0.37, 0.4])
+    ax1.set_title("(a) depth", loc="left")
+    ax2.set_title("(b) velocity, shifted 30 cm/s per run", loc="left")
+    leg_ax.legend(handles=handles, loc="upper left", frameon=False,
+                  title="runs (points: experiment)")
+    marks = {"tracking": ("o", "k", "experiment"), "simulation": ("D", "none", "simulation")}
     for ra in comp.runs:
         a = ra.penetration.decel_m_s2
         if np.isfinite(a):
-            mk = "o" if ra.run.source == "tracking" else "D"
-            ins.errorbar(ra.run.v0_m_s * 100, a / 9.81, yerr=ra.penetration.decel_err_m_s2 / 9.81,
-                         fmt=mk, color="k", mfc="k" if mk == "o" else "none", ms=4)
-    if comp.alpha:
-        vv = np.linspace(0, max(r.run.v0_m_s for r in comp.runs) * 110, 10)
-        ins.plot(vv, comp.alpha["alpha_s_per_cm"] * vv, "k-", lw=0.8)
-        ins.text(0.04, 0.95, f"alpha = {comp.alpha['alpha_s_per_cm']:.5f}\n+- "
-                 f"{comp.alpha.err('alpha_s_per_cm'):.5f} s/cm", fontsize=6,
-                 transform=ins.transAxes, va="top")
-    ins.set_xlabel("v0 (cm/s)", fontsize=7)
-    ins.set_ylabel("a / g", fontsize=7)
-    ins.tick_params(labelsize=6)
+            mk, face, _ = marks.get(ra.run.source, ("s", "none", ""))
+            ax3.errorbar(ra.run.v0_m_s * 100, a / C.G_M_S2,
+                         yerr=ra.penetration.decel_err_m_s2 / C.G_M_S2, fmt=mk, color="k",
+                         mfc=face, ms=4)
+    vmax = max(r.run.v0_m_s for r in comp.runs) * 110
+    lines = []
+    for src, fit in comp.alpha_by_source.items():
+        if not fit:
+            continue
+        vv = np.linspace(0, vmax, 10)
+        ls = "-" if src == "tracking" else "--"
+        ax3.plot(vv, fit["alpha_s_per_cm"] * vv, "k", ls=ls, lw=0.8)
+        lines.append(f"{marks.get(src, ('', '', src))[2]} ({ls}): alpha = "
+                     f"{fit['alpha_s_per_cm']:.5f} +- {fit.err('alpha_s_per_cm'):.5f} s/cm")
+    ax3.set_xlabel("v0 (cm/s)")
+    ax3.set_ylabel("a / g")
+    ax3.set_title("(c) deceleration against v0", loc="left")
+    if lines:
+        leg_ax.text(0.0, 0.0, "\n".join(lines), transform=leg_ax.transAxes, va="bottom")
     return _save(fig, Path(folder), "fig2",
                  "Fig. 2: (a) depth y(t), experiment as points and simulation as lines, all "
                  "with t = 0 where the projectile's bottom reaches the mean surface, with "
                  "parabola fits (dashed) over the penetration window (dot-dashed lines); (b) "
-                 "velocity, each run shifted by 30 cm/s. Inset: a/g against v0 "
-                 "(experiment filled circles, simulation open diamonds), line a = alpha v0 g.")
+                 "velocity, each run shifted by 30 cm/s; (c) a/g against v0 (experiment "
+                 "filled circles, simulation open diamonds) with a = alpha v0 g fitted for "
+                 "each source apart.")
 
 
+# --------------------------------------------------------------------------- Fig. 3
 def fig3_force(comp, folder) -> Figure:
-    """Fig. 3: the force on the projectile against time (run nearest 238 cm/s), spectrum inset."""
-    cands = [r for r in comp.runs if "F_N" in r.run.trajectory.data.columns]
-    if not cands:
-        cands = [r for r in comp.runs if r.run.meta.get("projectile_mass_kg")]
-    if not cands:
+    """Fig. 3: (a) force on the projectile against time, (b) its acceleration spectrum.
+
+    The simulation nearest 2.38 m/s is drawn as a line and, when a tracked
+    run's projectile mass is known, the experiment nearest 2.38 m/s as points,
+    m (g - a). The spectrum is that of the simulation if there is one.
+    """
+    by_source = {}
+    for src in ("simulation", "tracking"):
+        cands = [r for r in comp.runs if r.run.source == src and _force_series(r) is not None]
+        if cands:
+            by_source[src] = _nearest(cands, C.BETA_V0_M_S)
+    if not by_source:
         return Figure("fig3", False, reason="no run has the force on the projectile (F_N) "
-                      "or the projectile's mass")
-    ra = _nearest(cands, 2.38)
-    d = ra.run.trajectory.data
-    t = d["t_s"].to_numpy()
-    if "F_N" in d.columns:
-        f = d["F_N"].to_numpy()
-    else:
-        f = float(ra.run.meta["projectile_mass_kg"]) * (9.81 - d["a_m_s2"].to_numpy())
-    fig, ax = plt.subplots(figsize=(6, 4))
-    ax.plot(*_thin(t, f, n=6000), lw=0.5, color="k")
-    _regime_lines(ax, ra.regimes.penetration_window_s if ra.regimes.ok else None)
+                      "or the projectile's mass (--projectile-mass-g)")
+    fig = _new(8.0, 3.6)
+    ax, axs = fig.subplots(1, 2, width_ratios=(1.5, 1.0))
+    window = None
+    for src, ra in by_source.items():
+        t, f = _force_series(ra)
+        if src == "simulation":
+            ax.plot(*_thin(t, f, n=6000), lw=0.5, color="k", label=ra.label)
+        else:
+            step = max(1, len(t) // 400)
+            ax.plot(t[::step], f[::step], color="tab:orange", label=f"{ra.label}, m (g - a)",
+                    **_EXP_STYLE)
+        if ra.regimes.ok and window is None:
+            window = ra.regimes.penetration_window_s
+    _regime_lines(ax, window)
     ax.set_xlabel("t (s)")
     ax.set_ylabel("F (N)")
-    ax.set_title(f"{ra.name}: v0 = {ra.run.v0_m_s * 100:.0f} cm/s", fontsize=9)
-    spec = ra.spectrum.get("spectrum")
-    native = ra.spectrum_native
-    if spec is not None:
-        ins = ax.inset_axes([0.5, 0.5, 0.47, 0.45], zorder=5)
-        ins.set_facecolor("white")
-        ins.loglog(spec.f_hz, spec.psd, lw=0.6, color="0.6",
-                   label=f"at the common {spec.rate_hz:.0f} Hz")
-        titles = []
-        for sp, w, color in ((spec, ra.spectrum["whittle"], "r"),
-                             (native and native["spectrum"], native and native["whittle"], "b")):
-            if sp is None or not w:
-                continue
-            if sp is not spec:
-                keep = sp.f_hz <= 5 * w.window[1]
-                ins.loglog(sp.f_hz[keep], sp.psd[keep], lw=0.6, color="k",
-                           label=f"at its own {sp.rate_hz:.0f} Hz")
-            lo, hi = w.window
-            ff = np.geomspace(lo, hi, 50)
-            ins.loglog(ff, w["A"] * ff ** -w["beta"] + w["C"], "-", color=color, lw=1)
-            titles.append(f"beta = {w['beta']:.2f} [{w.stats['beta_lo']:.2f}, "
-                          f"{w.stats['beta_hi']:.2f}] at {sp.rate_hz:.0f} Hz, "
-                          f"{lo:.0f}-{hi:.0f} Hz")
-        if titles:
-            ins.set_title("\n".join(titles), fontsize=6)
-        if native is not None:
-            ins.legend(fontsize=5, loc="lower left")
-        ins.yaxis.set_minor_formatter(mticker.NullFormatter())
-        ins.set_xlabel("f (Hz)", fontsize=7)
-        ins.set_ylabel("PSD of a", fontsize=7)
-        ins.tick_params(labelsize=6)
+    ax.set_title("(a) force of the grains on the projectile", loc="left")
+    ax.legend(loc="upper right")
+    ra = by_source.get("simulation") or by_source["tracking"]
+    _spectrum_panel(axs, ra)
     return _save(fig, Path(folder), "fig3",
-                 f"Fig. 3: force on the projectile, run {ra.name}; dot-dashed lines bound the "
-                 "penetration window. Inset: multitaper spectrum of the acceleration in the "
-                 "window at the runs' common rate (grey) and, for a run sampled faster, at its "
-                 "own rate (black), each with its Whittle fit of A f^-beta + C over its band "
-                 "(red, blue) where one could be made.")
+                 f"Fig. 3: (a) force on the projectile, {ra.label}"
+                 + (" and the experiment's m (g - a)" if "tracking" in by_source else "")
+                 + "; dot-dashed lines bound the penetration window. (b) multitaper spectrum "
+                 "of the acceleration in the window at the runs' common rate (grey) and, for a "
+                 "run sampled faster, at its own rate (black), each with its Whittle fit of "
+                 "A f^-beta + C over its band (red, blue) where one could be made.")
 
 
+def _spectrum_panel(ax, ra) -> None:
+    spec = ra.spectrum.get("spectrum")
+    ax.set_title(f"(b) spectrum of a, {ra.name}", loc="left")
+    ax.set_xlabel("f (Hz)")
+    ax.set_ylabel("PSD of a ((m/s$^2$)$^2$/Hz)")
+    if spec is None:
+        ax.text(0.5, 0.5, "no spectrum:\n" + str(ra.spectrum["whittle"].reason)[:80],
+                transform=ax.transAxes, ha="center", va="center", wrap=True)
+        return
+    native = ra.spectrum_native
+    ax.loglog(spec.f_hz, spec.psd, lw=0.6, color="0.6", label=f"{spec.rate_hz:.0f} Hz")
+    for sp, w, color in ((spec, ra.spectrum["whittle"], "r"),
+                         (native and native["spectrum"], native and native["whittle"], "b")):
+        if sp is None or not w:
+            continue
+        if sp is not spec:
+            keep = sp.f_hz <= 5 * w.window[1]
+            ax.loglog(sp.f_hz[keep], sp.psd[keep], lw=0.6, color="k",
+                      label=f"{sp.rate_hz:.0f} Hz")
+        lo, hi = w.window
+        ff = np.geomspace(lo, hi, 50)
+        ax.loglog(ff, w["A"] * ff ** -w["beta"] + w["C"], "-", color=color, lw=1,
+                  label=f"beta = {w['beta']:.2f} [{w.stats['beta_lo']:.2f}, "
+                        f"{w.stats['beta_hi']:.2f}]")
+    ax.yaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+    ax.legend(loc="lower left")
+
+
+# --------------------------------------------------------------------------- Fig. 4
 def fig4_contacts(comp, folder) -> Figure:
-    """Fig. 4: vertical force of each grain touching the projectile, against its depth."""
+    """Fig. 4: vertical force of each grain touching the projectile against the depth.
+
+    As the paper draws it: against the projectile's depth y (bottom axis),
+    with the time of the same instants on the top axis.
+    """
     runs = _sim_runs(comp, need="contacts")
     if not runs:
         return Figure("fig4", False, reason="no simulation run with projectile_contacts.csv")
-    ra = _nearest(runs, 2.38)
+    ra = _nearest(runs, C.BETA_V0_M_S)
     c = ra.run.contacts()
     d = ra.run.trajectory.data
-    fig, ax = plt.subplots(figsize=(6, 4))
+    fig = _new(6.5, 4.2)
+    ax = fig.subplots()
     # every record time of the window; a grain absent from a record is not touching: 0 N
     times = np.unique(c["t_s"].to_numpy())
     depth = np.interp(times, d["t_s"], d["y_m"]) * 100
@@ -277,23 +385,30 @@ def fig4_contacts(comp, folder) -> Figure:
         ax.plot(depth[span], f[span], lw=1)
     ax.set_xlabel("projectile depth y (cm)")
     ax.set_ylabel("vertical force of one grain (N)")
-    lo, hi = c["t_s"].min(), c["t_s"].max()
-    ax.set_title(f"{ra.name}: {lo:.3f}-{hi:.3f} s, {c['grain'].nunique()} grains",
-                 fontsize=9)
+    lo, hi = float(c["t_s"].min()), float(c["t_s"].max())
+    if np.all(np.diff(depth) > 0):  # the time of each depth on the top axis
+        top = ax.secondary_xaxis("top", functions=(
+            lambda y: np.interp(y, depth, times), lambda t: np.interp(t, times, depth)))
+        top.set_xlabel("t (s)")
+    ax.set_title(f"{ra.label}: y = {depth.min():.2f}-{depth.max():.2f} cm "
+                 f"({lo:.3f}-{hi:.3f} s), {c['grain'].nunique()} grains")
     return _save(fig, Path(folder), "fig4",
-                 f"Fig. 4: vertical force of every grain in contact with the projectile, run "
-                 f"{ra.name}, {lo:.3f}-{hi:.3f} s; one line per grain, zero while it does "
-                 "not touch the projectile.")
+                 f"Fig. 4: vertical force of every grain in contact with the projectile, "
+                 f"{ra.label}, against the projectile's depth over {lo:.3f}-{hi:.3f} s (time "
+                 "on the top axis); one line per grain, zero while it does not touch the "
+                 "projectile.")
 
 
+# --------------------------------------------------------------------------- Fig. 5
 def fig5_distributions(comp, folder) -> Figure:
-    """Fig. 5: P(F) at four times (semi-log, mN) with the F* against v0 inset."""
+    """Fig. 5: (a) P(F) at four times (semi-log, mN), (b) F* against v0."""
     fa = comp.forces
     if not fa:
         return Figure("fig5", False, reason=f"no force distributions: {fa.reason}")
     v5 = fa.fig5_group()
     dist = fa.groups[v5]
-    fig, ax = plt.subplots(figsize=(6, 4.5))
+    fig = _new(8.0, 3.6)
+    ax, ins = fig.subplots(1, 2, width_ratios=(1.5, 1.0))
     marks = ["o", "s", "+", "^", "x", "v"]
     for k, (t, sub) in enumerate(dist.table.groupby("t_s")):
         m = sub["P_per_N"] > 0
@@ -301,41 +416,114 @@ def fig5_distributions(comp, folder) -> Figure:
                     lw=0.6, ms=4, label=f"t = {t:g} s")
     fs = fa.fstar[v5]["inflection"]
     if fs:
-        ax.axvline(fs["F_star_N"] * 1e3, color="0.4", ls=":", lw=1)
-        ax.text(fs["F_star_N"] * 1e3, ax.get_ylim()[1], " F*", va="top", fontsize=8)
+        ax.axvline(fs["F_star_N"] * 1e3, color="0.4", ls=":", lw=1, label="F* (inflection)")
     ax.set_xlabel("F (mN)")
     ax.set_ylabel("P(F) (1/mN)")
-    ax.legend(fontsize=7, loc="lower left")
-    ax.set_title(f"v0 = {v5 * 100:.0f} cm/s, {len(dist.runs)} run(s)", fontsize=9)
-    ins = ax.inset_axes([0.6, 0.55, 0.37, 0.4])
+    ax.legend(loc="upper right")
+    ax.set_title(f"(a) P(F), v0 = {v5 * 100:.0f} cm/s, {len(dist.runs)} run(s)", loc="left")
     v0s = np.array(list(fa.fstar))
     for key, mk in (("inflection", "o"), ("tail", "s")):
         val = [fa.fstar[v][key].get("F_star_N" if key == "inflection" else "F_min_N")
                for v in v0s]
-        ins.plot(v0s * 100, np.array(val) * 1e3, mk, ms=4, mfc="none",
+        ins.plot(v0s * 100, np.array(val, float) * 1e3, mk, ms=4, mfc="none",
                  label="inflection" if key == "inflection" else "KS threshold")
     sl = fa.slope["inflection"]
+    title = "(b) F* against v0"
     if sl:
         vv = np.linspace(0, v0s.max() * 110, 10)
-        ins.plot(vv, (sl["intercept_N"] + sl["slope_N_s_per_m"] * vv / 100) * 1e3, "k-", lw=0.8)
-        ins.set_title(f"slope {sl['slope_mN_s_per_cm']:.3f} +- "
-                      f"{sl.err('slope_mN_s_per_cm'):.3f} mN s/cm", fontsize=7)
-    ins.set_xlabel("v0 (cm/s)", fontsize=7)
-    ins.set_ylabel("F* (mN)", fontsize=7)
-    ins.tick_params(labelsize=6)
-    ins.legend(fontsize=5)
+        ins.plot(vv, (sl["intercept_N"] + sl["slope_N_s_per_m"] * vv / 100) * 1e3, "k-", lw=0.8,
+                 label=f"slope {sl['slope_mN_s_per_cm']:.3f} +- "
+                       f"{sl.err('slope_mN_s_per_cm'):.3f} mN s/cm")
+    ins.set_title(title, loc="left")
+    ins.set_xlabel("v0 (cm/s)")
+    ins.set_ylabel("F* (mN)")
+    ins.legend(loc="upper left")
     return _save(fig, Path(folder), "fig5",
-                 "Fig. 5: P(F) of the normal forces between grains in the semicircle of radius "
-                 "1.5 D below the projectile, averaged over runs, at four times; dotted line: "
-                 "F* (inflection). Inset: F* against v0 with the fitted line.")
+                 "Fig. 5: (a) P(F) of the normal forces between grains in the semicircle of "
+                 "radius 1.5 D below the projectile, averaged over runs, at four times; dotted "
+                 "line: F* (inflection). (b) F* against v0 with the fitted line.")
 
 
+# --------------------------------------------------------------------------- all, and checks
 def draw_all(comp, folder) -> dict[str, Figure]:
     """Draw Figs. 1-5 into ``folder``; returns name -> :class:`Figure`."""
     folder = Path(folder)
     out = {}
-    for fn in (fig1_snapshot, fig2_trajectories, fig3_force, fig4_contacts,
-               fig5_distributions):
-        fig = fn(comp, folder)
-        out[fig.name] = fig
+    with matplotlib.rc_context(STYLE):
+        for fn in (fig1_snapshot, fig2_trajectories, fig3_force, fig4_contacts,
+                   fig5_distributions):
+            fig = fn(comp, folder)
+            out[fig.name] = fig
     return out
+
+
+def _family(ax):
+    """The axes an axes belongs to: a secondary axis or colour bar counts as its parent's."""
+    return getattr(ax, "_parent", None) or ax
+
+
+def layout_overlaps(fig: MplFigure, *, min_font_pt: float = 8.0, tol_px: float = 1.0) -> list:
+    """What in a drawn figure overlaps, or is too small to read.
+
+    Checked: every visible text against every other (titles, labels, tick
+    labels, legends, annotations); every text and legend against the axes
+    it does not belong to (an inset or a neighbouring panel over a title);
+    every font at least ``min_font_pt``.
+
+    Returns
+    -------
+    list of str
+        One line per problem; empty when there is none.
+    """
+    if not isinstance(fig.canvas, FigureCanvasAgg):
+        FigureCanvasAgg(fig)
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    tick_texts, drawn_ticks = set(), set()
+    every = _all_axes(fig)
+    for ax in every:
+        for axis in ax._axis_map.values():
+            for tick in (*axis.majorTicks, *axis.minorTicks):
+                tick_texts.update((id(tick.label1), id(tick.label2)))
+            if ax.get_visible() and ax.axison:  # the ticks drawn: those in the view
+                for tick in axis._update_ticks():
+                    drawn_ticks.update(id(t) for t in (tick.label1, tick.label2)
+                                       if t.get_visible())
+    texts = [t for t in fig.findobj(Text) if t.get_visible() and t.get_text().strip()
+             and _shown(t) and (id(t) not in tick_texts or id(t) in drawn_ticks)]
+    problems = []
+    for t in texts:
+        if t.get_fontsize() < min_font_pt:
+            problems.append(f"{t.get_text()!r} is {t.get_fontsize():g} pt")
+    boxes = [t.get_window_extent(renderer).padded(-tol_px) for t in texts]
+    for i in range(len(texts)):
+        for j in range(i + 1, len(texts)):
+            if boxes[i].overlaps(boxes[j]):
+                problems.append(f"{texts[i].get_text()!r} overlaps {texts[j].get_text()!r}")
+    axes = [a for a in every if a.get_visible() and a.axison]
+    for t, box in zip(texts, boxes, strict=True):
+        own = _family(t.axes) if t.axes is not None else None
+        for ax in axes:
+            if _family(ax) is own:
+                continue
+            if box.overlaps(ax.get_window_extent(renderer).padded(-tol_px)):
+                problems.append(f"{t.get_text()!r} overlaps the panel "
+                                f"{ax.get_title(loc='left') or ax.get_title() or ax}")
+    return problems
+
+
+def _all_axes(fig) -> list:
+    """The figure's axes with their insets and secondary axes."""
+    out, todo = [], list(fig.axes)
+    while todo:
+        a = todo.pop()
+        todo += a.child_axes
+        out.append(a)
+    return out
+
+
+def _shown(t) -> bool:
+    """Whether a text is drawn: inside a visible parent and inside the figure."""
+    ax = t.axes
+    return ax is None or (ax.get_visible() and (ax.axison or t in ax.texts
+                                               or t is ax.title or t is ax._left_title))

@@ -164,7 +164,7 @@ def _headline(comp: Comparison) -> str:
             return f'<span class="fail">{_e(w.reason)}</span>{own}'
         note = f' <span class="fail">({_e(w.stats["note"])})</span>' if w.stats.get("note") else ""
         return (f"{_fmt(w['beta'])} [{_fmt(w.stats['beta_lo'])}, {_fmt(w.stats['beta_hi'])}] "
-                f"({_e(r.name)}, {r.run.v0_m_s * 100:.0f} cm/s, {_window(w)}){note}{own}")
+                f"({_e(r.label)}, {_window(w)}){note}{own}")
 
     add("drag spectrum exponent beta, 95% interval", beta,
         "2.1 &plusmn; 0.2 (v0 = 238 cm/s, 0.02&ndash;0.15 s)")
@@ -176,7 +176,7 @@ def _headline(comp: Comparison) -> str:
         f = r.mean_force
         if not f:
             return f'<span class="fail">{_e(f.reason)}</span>'
-        return f"{_pm(f['F_N'], f.err('F_N'))} ({_e(r.name)}, {r.run.v0_m_s * 100:.0f} cm/s)"
+        return f"{_pm(f['F_N'], f.err('F_N'))} ({_e(r.label)})"
 
     add("mean force on the projectile, 0.100&ndash;0.108 s (N)", force,
         "0.57 (v0 = 238 cm/s)")
@@ -227,7 +227,7 @@ def _runs_table(comp: Comparison) -> str:
                 + (" (flat)" if fl.stats["flat"] else " (not flat)")) if fl else (
             f'<span class="fail">{_e(fl.reason)}</span>')
         rows.append([
-            _e(r.name), _e(r.run.source), _fmt(r.run.v0_m_s * 100, 4), _clock_cell(r.run),
+            _e(r.label), _e(r.run.source), _fmt(r.run.v0_m_s * 100, 4), _clock_cell(r.run),
             _pm(p.decel_m_s2, p.decel_err_m_s2, 4, 100) if p else
             f'<span class="fail">{_e(p.reason)}</span>',
             _window(p.parabola), flat,
@@ -246,7 +246,7 @@ def _laws_table(comp: Comparison) -> str:
     rows = []
     for r in comp.runs:
         for k, f in r.force_laws.items():
-            rows.append([_e(r.name), _e(k), _window(f), _fit_cell(f),
+            rows.append([_e(r.label), _e(k), _window(f), _fit_cell(f),
                          _fmt(f.stats.get("aic"), 6) if f else "-",
                          _fmt(f.stats.get("delta_aic"), 3) if f else "-",
                          _fmt(f.stats.get("rms_m", math.nan) * 100, 3) if f else "-"])
@@ -256,12 +256,11 @@ def _laws_table(comp: Comparison) -> str:
 
 def _all_fits(comp: Comparison) -> str:
     parts = []
-    rows = [["across runs", _e(comp.alpha.name), _window(comp.alpha), str(comp.alpha.n),
-             _fit_cell(comp.alpha)],
-            ["across runs", _e(comp.depth.name), _window(comp.depth), str(comp.depth.n),
-             _fit_cell(comp.depth)]]
-    for src, f in comp.alpha_by_source.items():
-        rows.append([_e(src), _e(f.name), _window(f), str(f.n), _fit_cell(f)])
+    rows = []
+    for src in comp.alpha_by_source:
+        for f in (comp.alpha_by_source[src], comp.depth_by_source[src]):
+            rows.append([f"every {_e(src)} run", _e(f.name), _window(f), str(f.n),
+                         _fit_cell(f)])
     fa = comp.forces
     if fa:
         for v, d in fa.fstar.items():
@@ -279,7 +278,7 @@ def _all_fits(comp: Comparison) -> str:
                      f'<span class="fail">not made: {_e(fa.reason)}</span>'])
     for r in comp.runs:
         for f in r.fit_results():
-            rows.append([_e(r.name), _e(f.name), _window(f), str(f.n), _fit_cell(f)])
+            rows.append([_e(r.label), _e(f.name), _window(f), str(f.n), _fit_cell(f)])
     parts.append(_table(["data", "fit", "window", "points", "result (one-sigma errors)"], rows))
     return "".join(parts)
 

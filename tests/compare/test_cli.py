@@ -35,9 +35,10 @@ def test_compare_writes_summary_runs_and_figures(sim_runs, exp_trajs, tmp_path, 
     text = (out / "summary.json").read_text()
     assert "NaN" not in text and "Infinity" not in text  # strict JSON
     s = json.loads(text)
-    for key in ("alpha_s_per_cm", "alpha_err_s_per_cm", "t_stop_s", "runs"):
+    for key in ("alpha_by_source", "alpha_s_per_cm_by_source", "runs"):
         assert key in s
-    assert s["alpha_s_per_cm"] == pytest.approx(0.0064, abs=4 * s["alpha_err_s_per_cm"] + 1e-5)
+    for src, a in s["alpha_s_per_cm_by_source"].items():
+        assert a["value"] == pytest.approx(0.0064, abs=4 * a["err"] + 1e-5), src
     names = {r["name"] for r in s["runs"]}
     assert names == {"sim112", "sim238", "drop238"}
     for r in s["runs"]:

@@ -13,17 +13,19 @@ G = 9.81
 
 def test_alpha_and_stopping_time(comparison):
     comp, out = comparison
-    a = comp.alpha
-    assert a.n == 7
-    assert a["alpha_s_per_cm"] == pytest.approx(0.0064, abs=3 * a.err("alpha_s_per_cm"))
-    assert a.err("alpha_s_per_cm") < 1e-4  # as tight as the paper's
-    assert a["t_stop_s"] == pytest.approx(1 / (0.64 * G), abs=3 * a.err("t_stop_s") + 1e-4)
+    s = json.loads((out / "summary.json").read_text())
+    assert "alpha_s_per_cm" not in s  # experiment and simulation are never pooled
+    assert sorted(comp.alpha_by_source) == ["simulation", "tracking"]
     for src, fit in comp.alpha_by_source.items():
+        assert fit.n == {"simulation": 5, "tracking": 2}[src]
         assert fit["alpha_s_per_cm"] == pytest.approx(0.0064, abs=4 * fit.err("alpha_s_per_cm")
                                                       + 2e-5), src
-    s = json.loads((out / "summary.json").read_text())
-    assert s["alpha_s_per_cm"] == pytest.approx(a["alpha_s_per_cm"])
-    assert s["t_stop_s"] == pytest.approx(a["t_stop_s"])
+        assert fit["t_stop_s"] == pytest.approx(1 / (0.64 * G), abs=4 * fit.err("t_stop_s")
+                                                + 2e-4)
+        got = s["alpha_s_per_cm_by_source"][src]
+        assert got["value"] == pytest.approx(fit["alpha_s_per_cm"]) and got["runs"] == fit.n
+    sim = comp.alpha_by_source["simulation"]
+    assert sim.err("alpha_s_per_cm") < 1e-4  # as tight as the paper's
 
 
 def test_each_run_decelerates_at_alpha_v0_g(comparison):
@@ -46,7 +48,7 @@ def test_stopping_time_independent_of_v0(comparison):
     v0 = np.array([r.run.v0_m_s for r in comp.runs])
     assert np.all(np.abs(t - 0.965 / (0.64 * G)) < 0.015)  # 3.5 % of v0 goes in the impact
     assert abs(np.polyfit(v0, t, 1)[0]) < 0.01  # no trend with v0 (s per m/s)
-    depth = comp.depth
+    depth = comp.depth_by_source["simulation"]
     # Depth = v0 t_stop / 2 for a constant deceleration from (nearly) v0.
     assert depth["slope_s"] == pytest.approx(0.5 * 0.965**2 / (0.64 * G), rel=0.08)
 
