@@ -37,7 +37,7 @@ _EXPORTS = {
     # the commands
     "analyse": "compare.analysis", "compare_runs": "compare.analysis",
     "Comparison": "compare.analysis", "write_report": "compare.report",
-    "draw_all": "compare.figures",
+    "draw_all": "compare.figures", "plot_trajectories": "compare.plots",
 }
 
 __all__ = sorted(_EXPORTS)

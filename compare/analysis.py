@@ -22,7 +22,7 @@ from compare._result import FitResult
 from compare._runs import Run, load_inputs, on_surface_clock
 from compare.regimes import PAPER_COLLAPSE_S, PAPER_IMPACT_END_S, Regimes, find_regimes
 from granimpact.errors import InputError
-from granimpact.formats import atomic_path, to_jsonable, tool_version, write_json
+from granimpact.formats import atomic_path, check_out_dir, to_jsonable, tool_version, write_json
 
 PAPER = {
     "alpha_s_per_cm": (0.0064, 0.0001),
@@ -467,7 +467,7 @@ def analyse(inputs, *, impact_end_s=PAPER_IMPACT_END_S, collapse_s=PAPER_COLLAPS
 
 def write_outputs(comp: Comparison, out, *, figures: bool = True) -> Comparison:
     """Write ``summary.json``, ``runs.csv`` and (``figures``) the figures into ``out``."""
-    out = Path(out)
+    out = check_out_dir(out)
     out.mkdir(parents=True, exist_ok=True)
     files = []
     if figures:
@@ -507,5 +507,6 @@ def compare_runs(inputs, *, out, figures: bool = True, **options) -> Comparison:
     >>> comp.alpha_by_source["simulation"]["alpha_s_per_cm"]            # doctest: +SKIP
     0.0064
     """
+    check_out_dir(out)  # before the work, not after
     comp = analyse(inputs, **options)
     return write_outputs(comp, out, figures=figures)

@@ -21,7 +21,7 @@ import numpy as np
 from compare._runs import load_inputs
 from compare.analysis import PAPER, Comparison, analyse, write_outputs
 from granimpact.errors import InputError
-from granimpact.formats import atomic_path, tool_version
+from granimpact.formats import atomic_path, check_out_dir, tool_version
 
 _CSS = """
 body{font-family:Georgia,'DejaVu Serif',serif;max-width:62rem;margin:2rem auto;padding:0 1rem;
@@ -376,7 +376,7 @@ def write_report(experiments, *, sim=(), out, **options) -> Path:
         experiments]
     if not experiments:
         raise InputError("empty selection: name at least one experiment trajectory.")
-    out = Path(out)
+    out = check_out_dir(out)
     runs = load_inputs(experiments)
     sims = load_inputs(list(sim)) if sim else []
     comp = analyse(runs + sims, **options)

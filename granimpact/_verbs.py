@@ -201,6 +201,25 @@ def _register_compare(sub) -> None:
     p.set_defaults(func=_report)
 
 
+def _plot(args) -> int:
+    import compare
+
+    path = compare.plot_trajectories(args.inputs, **keywords(args))
+    return _done(args, f"wrote {path}", {"out": str(path)})
+
+
+def _register_plot(sub) -> None:
+    import compare
+
+    p = _verb(sub, "plot", help="draw y(t), v(t), a(t) of trajectories or runs",
+              description="A quick look at the data, no fits: y(t), v(t) and a(t) of every "
+                          "input on the common clock, into one PNG, PDF or SVG.")
+    p.add_argument("inputs", nargs="+", metavar="TRAJ_OR_RUN",
+                   help="trajectory CSVs (with their JSON sidecars) and simulation run folders")
+    add_options(p, compare.plot_trajectories, "--out", "--overwrite", "--json")
+    p.set_defaults(func=_plot)
+
+
 # ------------------------------------------------------------------ demo
 def _demo(args) -> int:
     from granimpact import pipeline
@@ -220,5 +239,6 @@ def _register_demo(sub) -> None:
     p.set_defaults(func=_demo)
 
 
-REGISTER = (_register_simulate, _register_track, _register_compare, _register_demo)
+REGISTER = (_register_simulate, _register_track, _register_compare, _register_plot,
+            _register_demo)
 """Each adds its verbs to the subparsers, in help order."""

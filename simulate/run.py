@@ -25,7 +25,7 @@ from granimpact.errors import InputError, Note
 from granimpact.formats import Run, Trajectory, memory_run, write_run
 from simulate.bed import Bed, check_bed, prepare_bed
 from simulate.config import Preset, _positive, get_preset
-from simulate.simulation import CONTACT_COLUMNS, Simulation, check_dt
+from simulate.simulation import CONTACT_COLUMNS, PARALLEL_MIN_BODIES, Simulation, check_dt
 
 
 @dataclass(frozen=True)
@@ -275,7 +275,7 @@ def run_drop(v0_m_s: float, *, out=None, preset: str | Preset = "paper",
         "x_m": rec[:, 0],
         "n_contacts": rec[:, 6].astype(np.int64),
     })
-    threads = _threads()
+    threads = _threads(sim.n)
     meta = {
         "source": "simulation",
         "v0_m_s": float(drop.v0_m_s),
@@ -309,6 +309,28 @@ def run_drop(v0_m_s: float, *, out=None, preset: str | Preset = "paper",
     return run
 
 
+#: Steps timed before a run says how long it will take (a few seconds on the paper bed).
+_TIMED_START_STEPS = 2000
+
+
+def _say_size(bar, sim: Simulation, steps_left: int, wall_s: float, steps_done: int) -> None:
+    """One line: the run's size and its duration estimated from the steps timed so far."""
+    per_step = wall_s / max(steps_done, 1)
+    left = per_step * steps_left
+    hint = "; --preset small (or tiny) for a quick look" if left > 60 else ""
+    bar.write(f"simulate: {sim.n:,} bodies, {steps_left + steps_done:,} steps after impact, "
+              f"{_threads(sim.n)} thread(s): about {_duration(left + wall_s)} in all "
+              f"(timed over the first {steps_done:,} steps){hint}", file=sys.stderr)
+
+
+def _duration(seconds: float) -> str:
+    if seconds < 90:
+        return f"{seconds:.0f} s"
+    if seconds < 5400:
+        return f"{seconds / 60:.1f} min"
+    return f"{seconds / 3600:.1f} h"
+
+
 def _within(given, default, duration_s, what: str) -> tuple:
     """``given``; if it is the default, without the times beyond ``duration_s``, with a note."""
     if tuple(map(_tupled, given)) != tuple(map(_tupled, default)):
@@ -332,10 +354,11 @@ def _tupled(v):
     return tuple(v) if isinstance(v, (list, tuple)) else v
 
 
-def _threads() -> int:
+def _threads(n_bodies: int) -> int:
+    """The threads a run of ``n_bodies`` uses (small systems run on one)."""
     import numba
 
-    return int(numba.get_num_threads())
+    return 1 if n_bodies < PARALLEL_MIN_BODIES else int(numba.get_num_threads())
 
 
 def _integrate(sim: Simulation, drop: DropConfig, n_lead: int, bed: Bed, progress: bool):
@@ -361,14 +384,23 @@ def _integrate(sim: Simulation, drop: DropConfig, n_lead: int, bed: Bed, progres
 
     records, contact_rows, snaps, shots = [], [], [], []
     bar = None
+    timed = {}
     if progress:
         from tqdm.auto import tqdm
 
+        # smoothing=0: the ETA is the average rate since the start, not the last chunk's
         bar = tqdm(total=drop.duration_s, desc=f"drop v0={drop.v0_m_s:g} m/s", unit="s",
                    bar_format="{desc}: {n:.4f}/{total:.4f} s simulated "
-                              "[{elapsed}<{remaining}]", file=sys.stderr, disable=None)
+                              "[{elapsed}<{remaining}]", file=sys.stderr, disable=None,
+                   smoothing=0)
     try:
         for target in marks:
+            if bar is not None and "said" not in timed and now() >= _TIMED_START_STEPS:
+                timed["said"] = True
+                _say_size(bar, sim, end - now(), time.perf_counter() - timed["t0"],
+                          now() - timed["s0"])
+            if "t0" not in timed and now() >= 0:
+                timed.update(t0=time.perf_counter(), s0=now())
             n = target - now()
             if n > 0:
                 in_window = any(a <= now() and target <= b for a, b in windows)
