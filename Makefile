@@ -6,14 +6,16 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install test crosscheck demo bench bench-lammps lint clean
+.PHONY: install test crosscheck demo bench bench-lammps lint docs constraints clean
 
 install: $(STAMP)
 
-$(STAMP): pyproject.toml
+# constraints.txt pins the versions the suite last passed with (pyproject keeps ranges);
+# `make constraints` refreshes it from the current environment.
+$(STAMP): pyproject.toml constraints.txt
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[test]'
+	$(BIN)/python -m pip install --quiet -c constraints.txt -e '.[test,docs]'
 	touch $(STAMP)
 
 test: $(STAMP)
@@ -35,8 +37,19 @@ bench-lammps: $(STAMP)
 	test -x .lammps-venv/bin/lmp || (python3 -m venv .lammps-venv && .lammps-venv/bin/pip install --quiet "lammps[mpi]" numpy)
 	$(BIN)/python benchmarks/lammps/bench_lammps.py --steps 2000
 
+# The user guides and the API reference from the docstrings; warnings are errors.
+docs: $(STAMP)
+	$(BIN)/sphinx-build -W --keep-going -q -b html docs docs/_build/html
+	@echo "docs: open docs/_build/html/index.html"
+
+constraints: $(STAMP)
+	{ echo "# Versions the test suite passed with (Python 3.11, x86_64); make install uses them,"; \
+	  echo "# make constraints refreshes them. pyproject.toml keeps the supported ranges."; \
+	  $(BIN)/python -m pip freeze --exclude-editable | grep -v '^pip=='; } > constraints.txt.new
+	mv constraints.txt.new constraints.txt
+
 lint: $(STAMP)
 	$(BIN)/ruff check .
 
 clean:
-	rm -rf $(VENV) .lammps-venv demo-out .pytest_cache
+	rm -rf $(VENV) .lammps-venv demo-out .pytest_cache docs/_build docs/api

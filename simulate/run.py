@@ -339,8 +339,10 @@ def _within(given, default, duration_s, what: str) -> tuple:
         duration = float(duration_s)
     except (TypeError, ValueError):
         return tuple(given)  # DropConfig says what is wrong with it
-    start = (lambda v: v[0]) if what == "contact window" else (lambda v: v)
-    keep = tuple(v for v in default if start(v) <= duration)
+    if what == "contact window":  # a window must start within the run
+        keep = tuple(v for v in default if v[0] < duration)
+    else:
+        keep = tuple(v for v in default if v <= duration)
     dropped = [v for v in default if v not in keep]
     if dropped:
         shown = ", ".join("-".join(f"{x:g}" for x in v) if isinstance(v, tuple) else f"{v:g}"
