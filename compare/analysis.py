@@ -484,7 +484,7 @@ def write_outputs(comp: Comparison, out, *, figures: bool = True) -> Comparison:
     return comp
 
 
-def compare_runs(inputs, *, out, figures: bool = True, **options) -> Comparison:
+def compare_runs(inputs, *, out, figures: bool = True, export=(), **options) -> Comparison:
     """The ``granimpact compare`` command: analyse, then write the results.
 
     Parameters
@@ -494,6 +494,9 @@ def compare_runs(inputs, *, out, figures: bool = True, **options) -> Comparison:
     out : str or Path, keyword-only
         Output folder: ``summary.json``, ``runs.csv``, ``figures/figN.png|svg``.
     figures : bool, keyword-only
+    export : sequence of {"mat", "xlsx"}, keyword-only
+        Also write ``results.mat`` (MATLAB) and/or ``results.xlsx``
+        (:func:`compare.export.export`).
     **options
         As :func:`analyse`.
 
@@ -508,5 +511,14 @@ def compare_runs(inputs, *, out, figures: bool = True, **options) -> Comparison:
     0.0064
     """
     check_out_dir(out)  # before the work, not after
+    from compare.export import FORMATS
+    from compare.export import export as export_to
+
+    bad = [f for f in export if f not in FORMATS]
+    if bad:
+        raise InputError(f"unknown export format {bad[0]!r}; choose from {', '.join(FORMATS)}.")
     comp = analyse(inputs, **options)
-    return write_outputs(comp, out, figures=figures)
+    write_outputs(comp, out, figures=figures)
+    if export:
+        comp.files += [str(p.relative_to(Path(out))) for p in export_to(comp, out, export)]
+    return comp

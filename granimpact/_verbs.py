@@ -183,7 +183,7 @@ def _register_compare(sub) -> None:
                           "runs.csv and the paper's figures.")
     p.add_argument("inputs", nargs="+", metavar="TRAJ_OR_RUN",
                    help="trajectory CSVs (with their JSON sidecars) and simulation run folders")
-    add_options(p, (compare.compare_runs, compare.analyse), "--out", "--no-figures",
+    add_options(p, (compare.compare_runs, compare.analyse), "--out", "--no-figures", "--export",
                 *_ANALYSIS, "--no-progress", "--json")
     p.set_defaults(func=_compare)
 

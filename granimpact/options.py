@@ -42,6 +42,10 @@ def _number_list(kind=float):
     return parse
 
 
+def _word_list(text: str) -> tuple:
+    return tuple(w.strip() for w in text.split(",") if w.strip())
+
+
 def _windows(text: str):
     """``START,END[;START,END]`` in s, or ``none``."""
     if text.strip().lower() in ("", "none"):
@@ -213,6 +217,9 @@ VOCABULARY: dict[str, Option] = _opts(
            "trajectories whose sidecar has none (tracked footage): gives their force on the "
            "projectile, m (g - a)", float, metavar="G", to_python=_scaled(1e-3),
            from_python=_scaled(1e3)),
+    Option("--export", "export", "also write the results for other programs: mat (MATLAB), "
+           "xlsx (spreadsheet; needs openpyxl), comma-separated", _word_list,
+           metavar="FORMAT,..."),
     Option("--no-figures", "figures", "write only summary.json and runs.csv", None,
            switch=False),
     Option("--sim", "sim", "simulation run folders to overlay", str, metavar="RUN"),

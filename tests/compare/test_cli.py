@@ -13,7 +13,7 @@ import simulate
 from compare._synthetic import synthetic_trajectory, write_synthetic_run
 from granimpact import cli
 from granimpact.errors import InputError
-from granimpact.formats import read_run, write_trajectory
+from granimpact.formats import read_run, read_trajectory, write_trajectory
 
 
 def _parser():
@@ -157,3 +157,23 @@ def test_report_simulate_runs_a_matching_simulation(exp_trajs, tmp_path, main, m
     assert Path(sim["path"]).parent == out / "simulations"
     html = (out / "index.html").read_text()
     assert html.count("data:image/png;base64,") == 5
+
+
+def test_export_for_matlab_and_spreadsheets(sim_runs, exp_trajs, tmp_path, main, capsys):
+    from scipy.io import loadmat
+
+    out = tmp_path / "x"
+    assert main(["compare", str(sim_runs[3]), str(exp_trajs[1]), "--out", str(out),
+                 "--no-figures", "--no-force-laws", "--export", "mat,xlsx",
+                 "--no-progress"]) == 0
+    table = pd.read_csv(out / "runs.csv")
+    mat = loadmat(out / "results.mat", squeeze_me=True)
+    assert list(mat["runs"]["a_m_s2"].item()) == pytest.approx(table["a_m_s2"].tolist())
+    traj = read_trajectory(exp_trajs[1]).data
+    assert mat["traj_drop238"]["y_m"].item() == pytest.approx(traj["y_m"].to_numpy())
+    sheets = pd.read_excel(out / "results.xlsx", sheet_name=None)
+    assert {"runs", "alpha", "sim238", "drop238"} <= set(sheets)
+    assert sheets["runs"]["a_m_s2"].tolist() == pytest.approx(table["a_m_s2"].tolist())
+    line = _run_bad(main, capsys, ["compare", str(exp_trajs[1]), "--out", str(out),
+                                   "--export", "h5"])
+    assert "'h5'" in line and "mat, xlsx" in line
