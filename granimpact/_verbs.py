@@ -69,7 +69,8 @@ def _register_track(sub) -> None:
     p.add_argument("videos", nargs="+", metavar="VIDEO", help="video files or frame folders")
     add_options(p, tracking.track_videos, "--fps", "--out", "--diameter-cm", "--px-per-cm",
                 "--surface-y-px", "--polarity", "--savgol-window", "--overlay", "--workers",
-                "--no-progress", "--json")
+                "--no-progress", "--json",
+                helps={"--out": "folder for <stem>.csv, <stem>.json and manifest.json"})
     p.set_defaults(func=_track)
 
 
@@ -122,7 +123,7 @@ def _register_simulate(sub) -> None:
     add_options(p, simulate.run_drop, "--v0", "--out", "--preset", "--duration", "--dt",
                 "--seed", "--snapshots", "--contact-windows", "--record-interval",
                 "--damping", "--tangential", "--bed", "--frames", "--no-progress", "--json",
-                required=("--out",))
+                required=("--out",), helps={"--out": "run folder to write"})
     p.set_defaults(func=_simulate)
 
     p = _verb(sub, "footage", help="film a simulated run as a high-speed camera would",
@@ -130,14 +131,15 @@ def _register_simulate(sub) -> None:
                           "with the true path in a JSON sidecar.")
     p.add_argument("run", help="run folder (simulated with --frames)")
     add_options(p, simulate.render_footage, "--out", "--px-per-cm", "--pre-impact", "--width",
-                "--height", "--overwrite", "--no-progress", "--json")
+                "--height", "--overwrite", "--no-progress", "--json",
+                helps={"--out": "video to write (.avi), with the true path in <out>.json"})
     p.set_defaults(func=_footage)
 
     p = _verb(sub, "bed", help="prepare (or take from the cache) a settled bed",
               description="Place grains loosely and settle them under gravity to rest; "
                           "cached by their parameters.")
     add_options(p, simulate.prepare_preset_bed, "--preset", "--seed", "--out", "--no-progress",
-                "--json")
+                "--json", helps={"--out": "also write the bed to this .npz"})
     p.set_defaults(func=_bed)
 
     p = _verb(sub, "bench", help="time the simulator on a preset's bed",
@@ -184,7 +186,8 @@ def _register_compare(sub) -> None:
     p.add_argument("inputs", nargs="+", metavar="TRAJ_OR_RUN",
                    help="trajectory CSVs (with their JSON sidecars) and simulation run folders")
     add_options(p, (compare.compare_runs, compare.analyse), "--out", "--no-figures", "--export",
-                *_ANALYSIS, "--no-progress", "--json")
+                *_ANALYSIS, "--no-progress", "--json",
+                helps={"--out": "folder for summary.json, runs.csv and figures/"})
     p.set_defaults(func=_compare)
 
     p = _verb(sub, "report", help="write a self-contained HTML report: experiment against "
@@ -195,7 +198,8 @@ def _register_compare(sub) -> None:
     p.add_argument("experiments", nargs="+", metavar="EXPERIMENT",
                    help="trajectory CSVs of the experiments (or run folders)")
     add_options(p, (pipeline.report, compare.analyse), "--out", "--sim", *_ANALYSIS,
-                "--no-progress", "--json", nargs={"--sim": "+"})
+                "--no-progress", "--json", nargs={"--sim": "+"},
+                helps={"--out": "folder for index.html and what compare writes"})
     add_options(p, pipeline.report, "--simulate", "--preset", "--seed", "--duration",
                 "--snapshots", group="matched simulation (--simulate)")
     p.set_defaults(func=_report)
@@ -216,7 +220,8 @@ def _register_plot(sub) -> None:
                           "input on the common clock, into one PNG, PDF or SVG.")
     p.add_argument("inputs", nargs="+", metavar="TRAJ_OR_RUN",
                    help="trajectory CSVs (with their JSON sidecars) and simulation run folders")
-    add_options(p, compare.plot_trajectories, "--out", "--overwrite", "--json")
+    add_options(p, compare.plot_trajectories, "--out", "--overwrite", "--json",
+                helps={"--out": "image to write: .png, .pdf or .svg"})
     p.set_defaults(func=_plot)
 
 
@@ -235,7 +240,10 @@ def _register_demo(sub) -> None:
     p = _verb(sub, "demo", help="run the main job on the bundled sample",
               description="Track the sample video, simulate the matching impact, fit both and "
                           "write the report.")
-    add_options(p, pipeline.demo, "--out", "--preset", "--duration", "--no-progress", "--json")
+    add_options(p, pipeline.demo, "--out", "--preset", "--duration", "--no-progress", "--json",
+                helps={"--out": "folder for track/, report/ and manifest.json",
+                       "--duration": "simulated time after impact, s (0.2 s: into the "
+                                     "collapse, in about two minutes)"})
     p.set_defaults(func=_demo)
 
 

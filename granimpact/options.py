@@ -299,7 +299,8 @@ def defaults_of(target) -> dict[str, Any]:
 
 
 def add_options(parser: argparse.ArgumentParser, target, *flags: str, group: str | None = None,
-                nargs: dict | None = None, required: tuple = ()) -> None:
+                nargs: dict | None = None, required: tuple = (), helps: dict | None = None
+                ) -> None:
     """Add the options ``flags`` of :data:`VOCABULARY` to ``parser``, defaults from ``target``.
 
     Parameters
@@ -318,6 +319,9 @@ def add_options(parser: argparse.ArgumentParser, target, *flags: str, group: str
     required : tuple of str
         Flags the command line requires although the function has a default
         for them (``simulate --out``: a script may keep a run in memory).
+    helps : dict, optional
+        Flag -> what it is for this verb, instead of the vocabulary's general
+        help (``--out``: "run folder to write"); the spelling and keyword stay.
     """
     defaults = defaults_of(target)
     where = parser.add_argument_group(group) if group else parser
@@ -326,6 +330,8 @@ def add_options(parser: argparse.ArgumentParser, target, *flags: str, group: str
     targets += list(target) if isinstance(target, tuple) else [target]
     for flag in flags:
         opt = VOCABULARY[flag]
+        if helps and flag in helps:
+            opt = dataclasses.replace(opt, help=helps[flag])
         if opt.dest not in defaults and opt.dest != "json":
             raise TypeError(f"{getattr(target, '__name__', target)} has no keyword {opt.dest!r} "
                             f"for {flag}")
