@@ -18,22 +18,17 @@ import numpy as np
 import pandas as pd
 
 from compare.spectra import power_law_noise
+from granimpact import constants as C
 from granimpact.formats import Trajectory, atomic_path, write_trajectory
 
-G = 9.81
-PAPER_ALPHA_S_PER_M = 0.64  # 0.0064 s/cm
-PAPER_FSTAR_SLOPE_N_S_PER_M = 4.7e-3  # 0.047 mN s/cm
-PROJECTILE_MASS_KG = 0.0322
-PROJECTILE_RADIUS_M = 0.0223
 
-
-def synthetic_trajectory(v0_m_s: float, *, alpha_s_per_m: float = PAPER_ALPHA_S_PER_M,
+def synthetic_trajectory(v0_m_s: float, *, alpha_s_per_m: float = C.ALPHA_S_PER_CM[0] * 100,
                          rate_hz: float = 1e5, t_start_s: float = -0.005,
                          t_end_s: float = 0.25, impact_fraction: float = 0.035,
                          impact_tau_s: float = 0.002, fluct_beta: float | None = None,
                          fluct_rms_m_s2: float = 0.0, fluct_corner_hz: float = 15.0,
                          noise_y_m: float = 0.0,
-                         source: str = "simulation", mass_kg: float = PROJECTILE_MASS_KG,
+                         source: str = "simulation", mass_kg: float = C.PROJECTILE_MASS_KG,
                          decel_slope_m_s3: float = 0.0, contact_lead_s: float = 0.0,
                          seed: int = 0, name: str = "synthetic") -> Trajectory:
     """A trajectory with known deceleration.
@@ -58,10 +53,10 @@ def synthetic_trajectory(v0_m_s: float, *, alpha_s_per_m: float = PAPER_ALPHA_S_
     rng = np.random.default_rng(seed)
     dt = 1 / rate_hz
     t = np.arange(int(round((t_end_s - t_start_s) * rate_hz)) + 1) * dt + t_start_s
-    a = np.full_like(t, G)
+    a = np.full_like(t, C.G_M_S2)
     post = t >= 0
     tp = t[post]
-    a_post = (-alpha_s_per_m * v0_m_s * G
+    a_post = (-alpha_s_per_m * v0_m_s * C.G_M_S2
               - impact_fraction * v0_m_s / impact_tau_s * np.exp(-tp / impact_tau_s)
               - decel_slope_m_s3 * (tp - 0.085))
     if fluct_beta is not None and fluct_rms_m_s2 > 0:
@@ -71,7 +66,7 @@ def synthetic_trajectory(v0_m_s: float, *, alpha_s_per_m: float = PAPER_ALPHA_S_
     # Integrate exactly for piecewise-constant a on the grid (v at nodes, trapezoid for y).
     v = np.empty_like(t)
     i0 = int(np.argmax(post))
-    v[: i0 + 1] = v0_m_s + G * t[: i0 + 1]
+    v[: i0 + 1] = v0_m_s + C.G_M_S2 * t[: i0 + 1]
     v[i0:] = v0_m_s + np.concatenate([[0.0], np.cumsum(0.5 * (a[i0 + 1:] + a[i0:-1]) * dt)])
     stopped = np.nonzero(post & (v <= 0))[0]
     if len(stopped):
@@ -79,13 +74,13 @@ def synthetic_trajectory(v0_m_s: float, *, alpha_s_per_m: float = PAPER_ALPHA_S_
         v[k:] = 0.0
         a[k:] = 0.0
     y = np.empty_like(t)
-    y[: i0 + 1] = v0_m_s * t[: i0 + 1] + 0.5 * G * t[: i0 + 1] ** 2
+    y[: i0 + 1] = v0_m_s * t[: i0 + 1] + 0.5 * C.G_M_S2 * t[: i0 + 1] ** 2
     y[i0:] = y[i0] + np.concatenate([[0.0], np.cumsum(0.5 * (v[i0 + 1:] + v[i0:-1]) * dt)])
     if contact_lead_s:
         y = y - float(np.interp(contact_lead_s, t, y))
     data = {"t_s": t, "y_m": y, "v_m_s": v, "a_m_s2": a}
     if source == "simulation":
-        data["F_N"] = mass_kg * (G - a)
+        data["F_N"] = mass_kg * (C.G_M_S2 - a)
     if noise_y_m > 0:
         yn = y + rng.normal(0, noise_y_m, len(y))
         data["y_m"] = yn
@@ -94,7 +89,7 @@ def synthetic_trajectory(v0_m_s: float, *, alpha_s_per_m: float = PAPER_ALPHA_S_
     if source == "tracking":
         data["frame"] = np.arange(len(t))
     meta = {"source": source, "v0_m_s": float(v0_m_s), "synthetic": {
-        "alpha_s_per_m": alpha_s_per_m, "decel_m_s2": alpha_s_per_m * v0_m_s * G,
+        "alpha_s_per_m": alpha_s_per_m, "decel_m_s2": alpha_s_per_m * v0_m_s * C.G_M_S2,
         "impact_fraction": impact_fraction, "fluct_beta": fluct_beta,
         "fluct_rms_m_s2": fluct_rms_m_s2, "fluct_corner_hz": fluct_corner_hz,
         "noise_y_m": noise_y_m, "seed": seed, "contact_lead_s": contact_lead_s,
@@ -153,9 +148,9 @@ def synthetic_snapshot(t_s: float, proj_y_m: float, *, f_star: float, f0: float,
     semicircle, carry ``10 F*`` and must not be selected.
     """
     rng = np.random.default_rng(rng)
-    r_p = PROJECTILE_RADIUS_M
+    r_p = C.PROJECTILE_DIAMETER_M / 2
     cx, cy = width_m / 2, proj_y_m - r_p
-    big_r = 1.5 * 2 * r_p
+    big_r = C.SEMICIRCLE_RADIUS_D * 2 * r_p
     rho = big_r * np.sqrt(rng.uniform(0, 1, n_in)) * 0.999
     th = rng.uniform(np.pi, 2 * np.pi, n_in)
     xin, yin = cx + rho * np.cos(th), cy + rho * np.sin(th)
@@ -178,7 +173,8 @@ def synthetic_snapshot(t_s: float, proj_y_m: float, *, f_star: float, f0: float,
     np.add.at(fsum, gi, fn[(cj >= 0) & (cj < n_grains)])
     gx = rng.uniform(0, width_m, n_grains)
     gy = rng.uniform(0, surface_y_m, n_grains)
-    r = np.where(rng.uniform(size=n_grains) < 0.84, 0.00228, 0.003175)
+    small = C.N_SMALL / (C.N_SMALL + C.N_LARGE)  # the paper's mixture
+    r = np.where(rng.uniform(size=n_grains) < small, C.D_SMALL_M / 2, C.D_LARGE_M / 2)
     return {
         "t_s": np.float64(t_s), "x_m": gx, "y_m": gy, "r_m": r,
         "vx_m_s": np.zeros(n_grains), "vy_m_s": np.zeros(n_grains), "fsum_N": fsum,
@@ -192,8 +188,8 @@ def synthetic_snapshot(t_s: float, proj_y_m: float, *, f_star: float, f0: float,
     }
 
 
-def write_synthetic_run(out, v0_m_s: float, *, snapshot_times_s=(0.02, 0.05, 0.12, 0.20),
-                        f_star_slope_N_s_per_m: float = PAPER_FSTAR_SLOPE_N_S_PER_M,
+def write_synthetic_run(out, v0_m_s: float, *, snapshot_times_s=C.SNAPSHOT_TIMES_S,
+                        f_star_slope_N_s_per_m: float = C.FSTAR_SLOPE_MN_S_PER_CM[0] / 10,
                         f0_fraction: float = 0.6, n_in: int = 600, contacts: bool = True,
                         seed: int = 0, **traj_kw) -> Path:
     """Write a simulation run folder (``docs/formats.md``) with known answers.
@@ -201,7 +197,7 @@ def write_synthetic_run(out, v0_m_s: float, *, snapshot_times_s=(0.02, 0.05, 0.1
     The trajectory is :func:`synthetic_trajectory`; the semicircle forces at
     every snapshot have F* = ``f_star_slope v0`` and tail scale
     ``f0_fraction F*``; ``projectile_contacts.csv`` holds sine-shaped force
-    pulses of a few grains over 0.100-0.108 s.
+    pulses of a few grains over the paper's Fig. 4 window (0.100-0.108 s).
 
     Returns
     -------
@@ -221,7 +217,7 @@ def write_synthetic_run(out, v0_m_s: float, *, snapshot_times_s=(0.02, 0.05, 0.1
     d = traj.data
     for k, ts in enumerate(snapshot_times_s):
         y = float(np.interp(ts, d["t_s"], d["y_m"]))
-        snap = synthetic_snapshot(ts, surface - y + PROJECTILE_RADIUS_M, f_star=f_star,
+        snap = synthetic_snapshot(ts, surface - y + C.PROJECTILE_DIAMETER_M / 2, f_star=f_star,
                                   f0=f0_fraction * f_star, n_in=n_in, rng=rng,
                                   surface_y_m=surface)
         name = f"snapshots/snap_{k:04d}.npz"
@@ -231,10 +227,11 @@ def write_synthetic_run(out, v0_m_s: float, *, snapshot_times_s=(0.02, 0.05, 0.1
     contacts_name = None
     if contacts:
         tt = d["t_s"].to_numpy()
-        m = (tt >= 0.100) & (tt <= 0.108)
+        w0, w1 = C.FORCE_WINDOW_S
+        m = (tt >= w0) & (tt <= w1)
         rows = []
         for g in range(6):
-            t0 = 0.100 + g * 0.0015 - 0.001
+            t0 = w0 + g * 0.0015 - 0.001
             dur = 0.003
             for t in tt[m]:
                 ph = (t - t0) / dur
@@ -246,11 +243,11 @@ def write_synthetic_run(out, v0_m_s: float, *, snapshot_times_s=(0.02, 0.05, 0.1
         contacts_name = "projectile_contacts.csv"
     meta = {**traj.meta, "config": {"model": {}, "bed": {}, "projectile": {}, "run": {}},
             "seed": seed, "wall_s": 0.0, "steps": 0, "threads": 1, "surface_y_m": surface,
-            "bed_height_m": surface, "area_fraction": 0.81,
-            "projectile_radius_m": PROJECTILE_RADIUS_M,
-            "projectile_mass_kg": PROJECTILE_MASS_KG, "container_width_m": 0.4,
+            "bed_height_m": surface, "area_fraction": C.AREA_FRACTION,
+            "projectile_radius_m": C.PROJECTILE_DIAMETER_M / 2,
+            "projectile_mass_kg": C.PROJECTILE_MASS_KG, "container_width_m": 0.4,
             "snapshots": snaps, "projectile_contacts": contacts_name,
-            "contact_windows_s": [[0.100, 0.108]] if contacts else [],
+            "contact_windows_s": [list(C.FORCE_WINDOW_S)] if contacts else [],
             "synthetic_forces": {"f_star_N": f_star, "f0_N": f0_fraction * f_star}}
     write_trajectory(out / "trajectory.csv", traj.data, meta)
     return out
@@ -277,7 +274,8 @@ DECEL_ERROR_CASES = {
 """The three noise cases for the error of the mean deceleration
 (``tests/compare/test_decel_error.py``, ``benchmarks/accuracy_compare.py``)."""
 
-def decel_error_study(n: int, v0_m_s: float = 2.38, *, window_s=(0.02, 0.15), seed: int = 0,
+def decel_error_study(n: int, v0_m_s: float = C.BETA_V0_M_S, *,
+                      window_s=(C.IMPACT_END_S, C.COLLAPSE_S), seed: int = 0,
                       estimators=None, **traj_kw) -> dict:
     """Fit ``n`` realizations of :func:`synthetic_trajectory`: scatter against quoted error.
 

@@ -17,27 +17,31 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from compare import _checks as chk
 from compare import fits, forces, spectra
 from compare._result import FitResult
 from compare._runs import Run, load_inputs, on_surface_clock
-from compare.regimes import PAPER_COLLAPSE_S, PAPER_IMPACT_END_S, Regimes, find_regimes
+from compare.regimes import Regimes, find_regimes, regime_time
+from granimpact import constants as C
+from granimpact import validation as V
 from granimpact.errors import InputError
 from granimpact.formats import atomic_path, check_out_dir, to_jsonable, tool_version, write_json
 
 PAPER = {
-    "alpha_s_per_cm": (0.0064, 0.0001),
-    "t_stop_s": (0.15, None),
-    "impact_end_s": (0.02, None),
-    "collapse_s": (0.15, None),
-    "beta": (2.1, 0.2),
-    "beta_v0_m_s": 2.38,
-    "mean_force_N": (0.57, None),
-    "mean_force_window_s": (0.100, 0.108),
-    "fstar_slope_mN_s_per_cm": (0.047, 0.004),
-    "fig5_v0_m_s": 1.12,
-    "fig5_times_s": forces.PAPER_TIMES_S,
+    "alpha_s_per_cm": C.ALPHA_S_PER_CM,
+    "t_stop_s": (C.STOPPING_TIME_S, None),
+    "impact_end_s": (C.IMPACT_END_S, None),
+    "collapse_s": (C.COLLAPSE_S, None),
+    "beta": C.BETA,
+    "beta_v0_m_s": C.BETA_V0_M_S,
+    "mean_force_N": (C.MEAN_FORCE_N, None),
+    "mean_force_window_s": C.FORCE_WINDOW_S,
+    "fstar_slope_mN_s_per_cm": C.FSTAR_SLOPE_MN_S_PER_CM,
+    "fig5_v0_m_s": C.FIG5_V0_M_S,
+    "fig5_times_s": C.SNAPSHOT_TIMES_S,
 }
-"""The paper's numbers (shared/design.md), value and error where it gives one."""
+"""The paper's numbers (:mod:`granimpact.constants`) as the report and ``summary.json``
+quote them: value and error where it gives one."""
 
 
 @dataclass
@@ -258,16 +262,29 @@ class Comparison:
 
 def _spectrum_rate(runs: list[Run], rate_hz):
     if rate_hz is not None:
-        if not rate_hz > 0:
-            raise InputError(f"`rate_hz` must be > 0, got {rate_hz!r}.")
-        return float(rate_hz)
+        return _rate(rate_hz)
     return min(spectra.native_rate_hz(r.trajectory) for r in runs)
 
 
-def analyse_run(run: Run, *, impact_end_s=PAPER_IMPACT_END_S, collapse_s=PAPER_COLLAPSE_S,
+def _rate(rate_hz) -> float:
+    return V.positive("rate_hz", rate_hz, "Give the spectra's common sampling rate in Hz, or "
+                      "None for the lowest among the inputs.")
+
+
+def _run_options(impact_end_s, collapse_s, spectrum_quantity, rate_hz, band_hz):
+    """The options of every single-run fit, checked before any file is read."""
+    V.one_of("spectrum_quantity", spectrum_quantity, spectra.QUANTITIES)
+    return (regime_time("impact_end_s", impact_end_s), regime_time("collapse_s", collapse_s),
+            None if rate_hz is None else _rate(rate_hz),
+            None if band_hz is None else chk.band_hz(band_hz))
+
+
+def analyse_run(run: Run, *, impact_end_s=C.IMPACT_END_S, collapse_s=C.COLLAPSE_S,
                 spectrum_quantity: str = "a_from_y", rate_hz: float | None = None,
                 band_hz=None, force_laws: bool = True) -> RunAnalysis:
     """Every single-run fit of :func:`analyse`; same options."""
+    impact_end_s, collapse_s, rate_hz, band_hz = _run_options(
+        impact_end_s, collapse_s, spectrum_quantity, rate_hz, band_hz)
     reg = find_regimes(run.trajectory, impact_end_s=impact_end_s, collapse_s=collapse_s)
     pen = fits.fit_penetration(run.trajectory, regimes=reg)
     stop = fits.stopping_time(run.trajectory)
@@ -299,7 +316,7 @@ def analyse_run(run: Run, *, impact_end_s=PAPER_IMPACT_END_S, collapse_s=PAPER_C
 
 
 def analyse_forces(runs: list[Run], *, times_s=None, tol_s: float = 2e-3,
-                   penetration_s=(PAPER_IMPACT_END_S, PAPER_COLLAPSE_S)) -> ForceAnalysis:
+                   penetration_s=(C.IMPACT_END_S, C.COLLAPSE_S)) -> ForceAnalysis:
     """Force distributions, F* and its slope against v0 for the runs with snapshots.
 
     With ``times_s=None`` the paper's times are used and runs without
@@ -312,9 +329,13 @@ def analyse_forces(runs: list[Run], *, times_s=None, tol_s: float = 2e-3,
         With explicit ``times_s``: no simulation run, or one without snapshots
         near a requested time.
     """
+    times = (list(C.SNAPSHOT_TIMES_S) if times_s is None else
+             list(_force_times(times_s, "times_s")))
+    tol_s = V.positive("tol_s", tol_s, "Give the tolerance in s.", allow_zero=True)
+    penetration_s = chk.window("penetration_s", penetration_s, "Give the penetration window "
+                               "in s, like (0.02, 0.15).")
     sims = [r for r in runs if r.is_run_folder]
     explicit = times_s is not None
-    times = list(forces.PAPER_TIMES_S) if times_s is None else [float(t) for t in times_s]
     if explicit:
         if not sims:
             raise InputError(
@@ -365,17 +386,24 @@ def analyse_forces(runs: list[Run], *, times_s=None, tol_s: float = 2e-3,
                          penetration_times_s=pen_times)
 
 
+def _force_times(times_s, name: str = "force_times_s") -> tuple:
+    return V.numbers(name, times_s, "Give times after impact in s, like 0.02,0.05.")
+
+
+def _mass(mass_kg) -> float:
+    """A projectile's mass in kg, checked for its unit."""
+    paper = (f"the paper's is {C.PROJECTILE_MASS_KG:g} kg, i.e. --projectile-mass-g "
+             f"{C.PROJECTILE_MASS_KG * 1e3:g}")
+    mass_kg = V.number("projectile_mass_kg", mass_kg, f"Give it in kg; {paper}.")
+    if not 1e-5 < mass_kg < 100:
+        raise InputError(f"`projectile_mass_kg` = {mass_kg:g} kg is not a projectile's mass; "
+                         f"give it in kg ({paper}).")
+    return mass_kg
+
+
 def _with_mass(run: Run, mass_kg) -> Run:
     """The run with ``projectile_mass_kg`` in its sidecar if it had none."""
-    try:
-        mass_kg = float(mass_kg)
-    except (TypeError, ValueError):
-        raise InputError(f"`projectile_mass_kg` must be a number of kg, got {mass_kg!r}; the "
-                         "paper's projectile is 0.0322 kg.") from None
-    if not (math.isfinite(mass_kg) and 1e-5 < mass_kg < 100):
-        raise InputError(f"`projectile_mass_kg` = {mass_kg:g} kg is not a projectile's mass; "
-                         "give it in kg (the paper's is 0.0322 kg, i.e. --projectile-mass-g "
-                         "32.2).")
+    mass_kg = _mass(mass_kg)
     meta = dict(run.trajectory.meta)
     if meta.get("projectile_mass_kg"):
         meta["projectile_mass_source"] = "the run's own"
@@ -384,7 +412,7 @@ def _with_mass(run: Run, mass_kg) -> Run:
     return dataclasses.replace(run, trajectory=dataclasses.replace(run.trajectory, meta=meta))
 
 
-def analyse(inputs, *, impact_end_s=PAPER_IMPACT_END_S, collapse_s=PAPER_COLLAPSE_S,
+def analyse(inputs, *, impact_end_s=C.IMPACT_END_S, collapse_s=C.COLLAPSE_S,
             spectrum_quantity: str = "a_from_y", rate_hz: float | None = None, band_hz=None,
             force_times_s=None, force_laws: bool = True, projectile_mass_kg: float | None = None,
             progress: bool | None = None) -> Comparison:
@@ -426,6 +454,12 @@ def analyse(inputs, *, impact_end_s=PAPER_IMPACT_END_S, collapse_s=PAPER_COLLAPS
         For bad input (see :func:`compare._runs.load_inputs`) and for force
         distributions asked of runs without snapshots.
     """
+    impact_end_s, collapse_s, rate_hz, band_hz = _run_options(
+        impact_end_s, collapse_s, spectrum_quantity, rate_hz, band_hz)
+    if force_times_s is not None:
+        force_times_s = _force_times(force_times_s)
+    if projectile_mass_kg is not None:
+        projectile_mass_kg = _mass(projectile_mass_kg)
     if isinstance(inputs, (str, Path, Run)):
         inputs = [inputs]
     inputs = list(inputs)
@@ -460,7 +494,7 @@ def analyse(inputs, *, impact_end_s=PAPER_IMPACT_END_S, collapse_s=PAPER_COLLAPS
                 "spectrum_quantity": spectrum_quantity, "spectrum_rate_hz": rate,
                 "band_hz": list(band_hz) if band_hz is not None else None,
                 "force_times_s": list(force_times_s) if force_times_s is not None else None,
-                "force_laws": force_laws, "g_m_s2": fits.G_M_S2,
+                "force_laws": force_laws, "g_m_s2": C.G_M_S2,
                 "projectile_mass_kg": projectile_mass_kg}
     return Comparison(done, by_source, depth, fa, settings)
 

@@ -26,16 +26,13 @@ import numpy as np
 import pandas as pd
 from scipy import integrate, optimize, stats
 
+from compare import _checks as chk
 from compare._result import FitResult
 from compare.regimes import Regimes, find_regimes
+from granimpact import constants as C
+from granimpact import validation as V
 from granimpact.errors import InputError
 from granimpact.formats import as_table
-
-G_M_S2 = 9.81
-"""Gravity used throughout, m/s^2."""
-
-PAPER_FORCE_WINDOW_S = (0.100, 0.108)
-"""The paper's Fig. 4 window, where the mean force on the projectile was 0.57 N."""
 
 _MIN_POINTS = 8
 
@@ -49,11 +46,7 @@ def _window(data: pd.DataFrame, window_s) -> pd.DataFrame:
 def _resolve_window(traj, regimes, window_s) -> tuple[tuple[float, float] | None, str]:
     """The penetration window to use: explicit, from ``regimes``, or the paper's."""
     if window_s is not None:
-        lo, hi = map(float, window_s)
-        if not (np.isfinite(lo) and np.isfinite(hi) and hi > lo):
-            raise InputError(f"`window_s` must be (start, end) in s with end > start, got "
-                             f"{window_s!r}.")
-        return (lo, hi), ""
+        return chk.window("window_s", window_s, "Give the window in s, like (0.02, 0.15)."), ""
     reg = regimes if isinstance(regimes, Regimes) else find_regimes(traj)
     if not reg.ok:
         return None, reg.reason
@@ -201,11 +194,8 @@ def fit_penetration(traj, *, regimes: Regimes | None = None, window_s=None,
     >>> pen.decel_m_s2, pen.decel_err_m_s2, pen.flatness.stats["flat"]   # doctest: +SKIP
     (14.9, 0.2, True)
     """
-    if not isinstance(n_blocks, (int, np.integer)) or n_blocks < 3:
-        raise InputError(f"`n_blocks` must be an integer >= 3, got {n_blocks!r}.")
-    if not isinstance(n_modes, (int, np.integer)) or n_modes < 1:
-        raise InputError(f"`n_modes` must be an integer >= 1, got {n_modes!r}; 4 (degrees "
-                         "3-6) is the default.")
+    n_blocks = V.whole("n_blocks", n_blocks, "8 is the default.", minimum=3)
+    n_modes = V.whole("n_modes", n_modes, "4 (degrees 3-6) is the default.", minimum=1)
     data, name = as_table(traj)
     win, why = _resolve_window(traj, regimes, window_s)
     names = ("parabola y(t)", "line v(t)", "flatness of a(t)")
@@ -226,7 +216,7 @@ def fit_penetration(traj, *, regimes: Regimes | None = None, window_s=None,
     X = np.column_stack([np.ones_like(tau), tau, tau**2])
     c, cov, s2, _ = _ols(X, y)
     w = -2 * np.linalg.pinv(X)[2]  # decel = w^T y
-    mode = _decel_mode_error(t, y, w, n_modes=int(n_modes))
+    mode = _decel_mode_error(t, y, w, n_modes=n_modes)
     parabola = FitResult(
         name="parabola y(t)", ok=True, window=win, n=n,
         params={"decel_m_s2": -2 * c[2], "v_c_m_s": c[1], "y_c_m": c[0], "t_c_s": tc},
@@ -369,7 +359,8 @@ def _flatness(t, v, win, n_blocks) -> FitResult:
     )
 
 
-def fit_alpha(v0_m_s, decel_m_s2, decel_err_m_s2=None, *, g_m_s2: float = G_M_S2) -> FitResult:
+def fit_alpha(v0_m_s, decel_m_s2, decel_err_m_s2=None, *, g_m_s2: float = C.G_M_S2
+              ) -> FitResult:
     """Fit ``a = alpha v0 g`` through the origin across runs.
 
     Parameters
@@ -404,8 +395,9 @@ def fit_alpha(v0_m_s, decel_m_s2, decel_err_m_s2=None, *, g_m_s2: float = G_M_S2
     >>> fit_alpha([1.12, 2.38], [7.0, 14.9], [0.2, 0.3])["alpha_s_per_cm"]   # doctest: +SKIP
     0.0064
     """
-    x = np.atleast_1d(np.asarray(v0_m_s, float))
-    y = np.atleast_1d(np.asarray(decel_m_s2, float))
+    x = chk.floats("v0_m_s", v0_m_s, "Give the impact speeds in m/s.")
+    y = chk.floats("decel_m_s2", decel_m_s2, "Give the decelerations in m/s^2.")
+    g_m_s2 = V.positive("g_m_s2", g_m_s2, "Give gravity in m/s^2.")
     if x.shape != y.shape:
         raise InputError(f"`v0_m_s` and `decel_m_s2` must have the same length, got "
                          f"{x.size} and {y.size}.")
@@ -413,7 +405,7 @@ def fit_alpha(v0_m_s, decel_m_s2, decel_err_m_s2=None, *, g_m_s2: float = G_M_S2
         e = np.ones_like(x)
         weighted = False
     else:
-        e = np.atleast_1d(np.asarray(decel_err_m_s2, float))
+        e = chk.floats("decel_err_m_s2", decel_err_m_s2, "Give their errors in m/s^2.")
         if e.shape != x.shape:
             raise InputError(f"`decel_err_m_s2` must have {x.size} values, got {e.size}.")
         weighted = True
@@ -468,8 +460,8 @@ def stopping_time(traj, *, v_frac: float = 0.05, smooth_s: float = 0.005) -> Fit
         stats ``final_depth_m`` (y at the record's end). False with the
         reason if v never falls that low in the record.
     """
-    if not 0 < v_frac < 1:
-        raise InputError(f"`v_frac` must be between 0 and 1, got {v_frac!r}.")
+    v_frac = V.in_range("v_frac", v_frac, 0, 1, "0.05 is the default.", closed=False)
+    smooth_s = V.positive("smooth_s", smooth_s, "Give the running median's window in s.")
     data, name = as_table(traj)
     v0 = float(traj.v0_m_s) if hasattr(traj, "v0_m_s") else float(data["v_m_s"].iloc[0])
     d = data[data["t_s"] >= 0]
@@ -511,8 +503,11 @@ def fit_depth_vs_v0(v0_m_s, depth_m) -> FitResult:
     The paper: since the deceleration is ``alpha v0 g``, the depth grows
     linearly with v0. Returns params ``slope_s`` (m per m/s) with its error.
     """
-    x = np.asarray(v0_m_s, float)
-    y = np.asarray(depth_m, float)
+    x = chk.floats("v0_m_s", v0_m_s, "Give the impact speeds in m/s.")
+    y = chk.floats("depth_m", depth_m, "Give the depths in m.")
+    if x.shape != y.shape:
+        raise InputError(f"`v0_m_s` and `depth_m` must have the same length, got "
+                         f"{x.size} and {y.size}.")
     ok = np.isfinite(x) & np.isfinite(y)
     x, y = x[ok], y[ok]
     if len(x) < 2:
@@ -525,8 +520,8 @@ def fit_depth_vs_v0(v0_m_s, depth_m) -> FitResult:
                      window_unit="m/s", n=len(x), params={"slope_s": k}, errors={"slope_s": err})
 
 
-def mean_force(traj, *, window_s=PAPER_FORCE_WINDOW_S, mass_kg: float | None = None,
-               g_m_s2: float = G_M_S2) -> FitResult:
+def mean_force(traj, *, window_s=C.FORCE_WINDOW_S, mass_kg: float | None = None,
+               g_m_s2: float = C.G_M_S2) -> FitResult:
     """Mean vertical force of the grains on the projectile over a window.
 
     Uses the ``F_N`` column (simulation); without it, ``m (g - a)`` from the
@@ -540,8 +535,10 @@ def mean_force(traj, *, window_s=PAPER_FORCE_WINDOW_S, mass_kg: float | None = N
     FitResult
         params ``F_N``; stats ``method`` (``"F_N"`` or ``"m(g-a)"``).
     """
+    lo, hi = chk.window("window_s", window_s, "Give the window in s, like (0.1, 0.108).")
+    mass_kg = chk.maybe(V.positive, "mass_kg", mass_kg, "Give the projectile's mass in kg.")
+    g_m_s2 = V.positive("g_m_s2", g_m_s2, "Give gravity in m/s^2.")
     data, name = as_table(traj)
-    lo, hi = map(float, window_s)
     d = _window(data, (lo, hi))
     if len(d) < 4:
         return FitResult.failed("mean force", f"only {len(d)} points in {lo:g}-{hi:g} s",
@@ -587,7 +584,7 @@ def _integrate(rhs, tau, y0, u0, p):
 
 
 def fit_force_laws(traj, *, regimes: Regimes | None = None, window_s=None,
-                   g_m_s2: float = G_M_S2, max_points: int = 600) -> dict[str, FitResult]:
+                   g_m_s2: float = C.G_M_S2, max_points: int = 600) -> dict[str, FitResult]:
     """Fit constant deceleration, Katsuragi-Durian and Poncelet laws to y(t); compare by AIC.
 
     Parameters
@@ -623,6 +620,9 @@ def fit_force_laws(traj, *, regimes: Regimes | None = None, window_s=None,
     independent residuals: a difference of a few units means little when
     y(t) carries the drag's correlated fluctuations.
     """
+    g_m_s2 = V.positive("g_m_s2", g_m_s2, "Give gravity in m/s^2.")
+    max_points = V.whole("max_points", max_points, "600 is the default.",
+                         minimum=_MIN_POINTS + 2)
     data, name = as_table(traj)
     win, why = _resolve_window(traj, regimes, window_s)
     keys = ("constant", "Katsuragi-Durian", "Poncelet")

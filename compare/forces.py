@@ -23,17 +23,14 @@ import numpy as np
 import pandas as pd
 from scipy import ndimage, stats
 
+from compare import _checks as chk
 from compare._result import FitResult
+from granimpact import constants as C
+from granimpact import validation as V
 from granimpact.errors import InputError
 
-PAPER_TIMES_S = (0.02, 0.05, 0.12, 0.20)
-"""The paper's snapshot and P(F) times for v0 = 112 cm/s, s."""
 
-SEMICIRCLE_RADIUS_D = 1.5
-"""Radius of the region, in projectile diameters."""
-
-
-def semicircle_forces(snapshot: dict, *, radius_D: float = SEMICIRCLE_RADIUS_D,
+def semicircle_forces(snapshot: dict, *, radius_D: float = C.SEMICIRCLE_RADIUS_D,
                       grains_only: bool = True) -> np.ndarray:
     """Normal forces of the contacts in the semicircle below the projectile.
 
@@ -59,8 +56,7 @@ def semicircle_forces(snapshot: dict, *, radius_D: float = SEMICIRCLE_RADIUS_D,
     proj_r_m)``; a contact is kept when its point lies within ``radius_D *
     D`` of it and not above it.
     """
-    if radius_D <= 0:
-        raise InputError(f"`radius_D` must be > 0 projectile diameters, got {radius_D!r}.")
+    radius_D = _radius(radius_D)
     r = float(snapshot["proj_r_m"])
     cx, cy = float(snapshot["proj_x_m"]), float(snapshot["proj_y_m"]) - r
     x = np.asarray(snapshot["contact_x_m"], float)
@@ -103,8 +99,14 @@ class ForceDistributions:
         return list(self.forces)
 
 
-def force_distribution(runs, *, times_s=PAPER_TIMES_S, n_bins: int = 40, tol_s: float = 2e-3,
-                       radius_D: float = SEMICIRCLE_RADIUS_D) -> ForceDistributions:
+def _radius(radius_D) -> float:
+    return V.positive("radius_D", radius_D, f"Give it in projectile diameters; the paper "
+                      f"uses {C.SEMICIRCLE_RADIUS_D:g}.")
+
+
+def force_distribution(runs, *, times_s=C.SNAPSHOT_TIMES_S, n_bins: int = 40,
+                       tol_s: float = 2e-3, radius_D: float = C.SEMICIRCLE_RADIUS_D
+                       ) -> ForceDistributions:
     """P(F, t) of the normal forces in the semicircle, averaged over runs.
 
     Parameters
@@ -130,11 +132,15 @@ def force_distribution(runs, *, times_s=PAPER_TIMES_S, n_bins: int = 40, tol_s: 
         run simulated without snapshot times), no snapshot lies near a
         requested time, or no contact lies in the semicircle.
     """
+    times = list(V.numbers("times_s", np.atleast_1d(times_s).tolist(),
+                           "Give times after impact in s, like 0.02,0.05."))
+    n_bins = V.whole("n_bins", n_bins, "40 is the default.", minimum=1)
+    tol_s = V.positive("tol_s", tol_s, "Give the tolerance in s.", allow_zero=True)
+    radius_D = _radius(radius_D)
     runs = list(runs)
     if not runs:
         raise InputError("empty selection: force distributions need at least one simulation "
                          "run folder with snapshots.")
-    times = [float(t) for t in np.atleast_1d(times_s)]
     if not times:
         raise InputError("empty selection: `times_s` names no time for P(F, t).")
     per_run: dict[float, list[np.ndarray]] = {t: [] for t in times}
@@ -163,7 +169,8 @@ def force_distribution(runs, *, times_s=PAPER_TIMES_S, n_bins: int = 40, tol_s: 
 
 
 def _clean_forces(forces, name) -> np.ndarray:
-    f = np.asarray(forces, float).ravel()
+    f = chk.floats(name, np.ravel(forces) if np.ndim(forces) > 1 else forces,
+                   "Give normal forces in N.")
     f = f[np.isfinite(f)]
     if np.any(f < 0):
         raise InputError(f"`{name}`: normal forces are magnitudes, got a negative value "
@@ -200,6 +207,8 @@ def fit_exponential_tail(forces, *, min_tail: int = 50, n_candidates: int = 60) 
     the fitted exponential (Clauset, Shalizi and Newman, SIAM Rev. 51, 661,
     2009, for power laws).
     """
+    min_tail = V.whole("min_tail", min_tail, "50 is the default.", minimum=1)
+    n_candidates = V.whole("n_candidates", n_candidates, "60 is the default.", minimum=1)
     f = np.sort(_clean_forces(forces, "forces"))
     n = len(f)
     if n < min_tail + 5:
@@ -285,6 +294,10 @@ def inflection_force(forces, *, bandwidth_N: float | None = None, n_boot: int = 
     which is convex: F* is the first zero of P''(F) from negative to positive
     above the mode. The smoothing moves it by a fraction of the bandwidth.
     """
+    bandwidth_N = chk.maybe(V.positive, "bandwidth_N", bandwidth_N, "Give the kernel width "
+                            "in N, or None for the default.")
+    n_boot = V.whole("n_boot", n_boot, "100 is the default.", minimum=0)
+    seed = V.whole("seed", seed, minimum=0)
     f = _clean_forces(forces, "forces")
     n = len(f)
     if n < 100:
@@ -330,9 +343,13 @@ def fit_fstar_slope(v0_m_s, f_star_N, f_star_err_N=None, *, through_origin: bool
         ``intercept_N``; errors from weighted least squares (scaled by the
         reduced chi-square when above 1). The paper: 0.047 +- 0.004 mN s/cm.
     """
-    x = np.asarray(v0_m_s, float)
-    y = np.asarray(f_star_N, float)
-    e = np.ones_like(x) if f_star_err_N is None else np.asarray(f_star_err_N, float)
+    x = chk.floats("v0_m_s", v0_m_s, "Give the impact speeds in m/s.")
+    y = chk.floats("f_star_N", f_star_N, "Give F* in N.")
+    e = (np.ones_like(x) if f_star_err_N is None else
+         chk.floats("f_star_err_N", f_star_err_N, "Give the errors of F* in N."))
+    if not x.shape == y.shape == e.shape:
+        raise InputError(f"`v0_m_s`, `f_star_N` and `f_star_err_N` must have the same length, "
+                         f"got {x.size}, {y.size} and {e.size}.")
     ok = np.isfinite(x) & np.isfinite(y) & np.isfinite(e) & (e > 0)
     x, y, e = x[ok], y[ok], e[ok]
     k = 1 if through_origin else 2

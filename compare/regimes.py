@@ -14,14 +14,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from granimpact import constants as C
+from granimpact import validation as V
 from granimpact.errors import InputError
 from granimpact.formats import as_table
-
-PAPER_IMPACT_END_S = 0.02
-"""End of the impact regime in the paper, s."""
-
-PAPER_COLLAPSE_S = 0.15
-"""Start of the collapse regime in the paper, s (about 1/(alpha g))."""
 
 _MIN_POINTS = 12
 _MAX_FIT_POINTS = 400
@@ -69,6 +65,14 @@ class Regimes:
         return (self.impact_end_s, self.collapse_s)
 
 
+def regime_time(name: str, value) -> float | None:
+    """A regime boundary as given: a time >= 0 in s, or ``None`` (detect it from the data)."""
+    if value is None:
+        return None
+    return V.positive(name, value, "Give a time in s, or None to detect it from the data.",
+                      allow_zero=True)
+
+
 def _three_segments(t: np.ndarray, v: np.ndarray) -> tuple[float, float, np.ndarray]:
     """Best continuous three-segment linear fit of v(t): breakpoints and slopes.
 
@@ -108,8 +112,8 @@ def _three_segments(t: np.ndarray, v: np.ndarray) -> tuple[float, float, np.ndar
     return float(t1), float(t2), slopes
 
 
-def find_regimes(traj, *, impact_end_s: float | None = PAPER_IMPACT_END_S,
-                 collapse_s: float | None = PAPER_COLLAPSE_S) -> Regimes:
+def find_regimes(traj, *, impact_end_s: float | None = C.IMPACT_END_S,
+                 collapse_s: float | None = C.COLLAPSE_S) -> Regimes:
     """Find impact, penetration and collapse in a trajectory.
 
     Parameters
@@ -143,10 +147,9 @@ def find_regimes(traj, *, impact_end_s: float | None = PAPER_IMPACT_END_S,
     >>> reg.penetration_window_s, reg.detected_collapse_s   # doctest: +SKIP
     ((0.02, 0.15), 0.157)
     """
+    impact_end_s = regime_time("impact_end_s", impact_end_s)
+    collapse_s = regime_time("collapse_s", collapse_s)
     data, name = as_table(traj)
-    for val, label in ((impact_end_s, "impact_end_s"), (collapse_s, "collapse_s")):
-        if val is not None and not (np.isfinite(val) and val >= 0):
-            raise InputError(f"`{label}` must be a time >= 0 in s or None (detect), got {val!r}.")
     if impact_end_s is not None and collapse_s is not None and collapse_s <= impact_end_s:
         raise InputError(
             f"`collapse_s` ({collapse_s:g} s) must come after `impact_end_s` "
@@ -156,8 +159,8 @@ def find_regimes(traj, *, impact_end_s: float | None = PAPER_IMPACT_END_S,
     v = data["v_m_s"].to_numpy(float)
     keep = (t >= 0) & np.isfinite(v)
     t, v = t[keep], v[keep]
-    fallback_end = PAPER_IMPACT_END_S if impact_end_s is None else impact_end_s
-    fallback_col = PAPER_COLLAPSE_S if collapse_s is None else collapse_s
+    fallback_end = C.IMPACT_END_S if impact_end_s is None else impact_end_s
+    fallback_col = C.COLLAPSE_S if collapse_s is None else collapse_s
     if len(t) < _MIN_POINTS:
         why = ("no impact: the trajectory has no rows with t_s >= 0" if len(t) == 0 else
                f"no penetration window: only {len(t)} points after impact in {name}")
@@ -173,11 +176,11 @@ def find_regimes(traj, *, impact_end_s: float | None = PAPER_IMPACT_END_S,
         use_end, m1 = t1, "data"
     else:
         use_end, m1 = float(impact_end_s), (
-            "paper" if impact_end_s == PAPER_IMPACT_END_S else "user")
+            "paper" if impact_end_s == C.IMPACT_END_S else "user")
     if collapse_s is None:
         use_col, m2 = t2, "data"
     else:
-        use_col, m2 = float(collapse_s), ("paper" if collapse_s == PAPER_COLLAPSE_S else "user")
+        use_col, m2 = float(collapse_s), ("paper" if collapse_s == C.COLLAPSE_S else "user")
     methods = m1 if m1 == m2 else f"{m1}/{m2}"
     if use_col > t[-1]:
         notes.append(f"collapse_s {use_col:g} s is past the record's end; window ends at "

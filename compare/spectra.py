@@ -27,10 +27,15 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import optimize, signal, stats
 
+from compare import _checks as chk
 from compare._result import FitResult
-from compare.regimes import PAPER_COLLAPSE_S, PAPER_IMPACT_END_S
+from granimpact import constants as C
+from granimpact import validation as V
 from granimpact.errors import InputError
 from granimpact.formats import as_table
+
+QUANTITIES = ("a_from_y", "a", "F")
+"""What a spectrum can be taken of (:func:`acceleration_series`)."""
 
 DEFAULT_NW = 4.0
 """Time-bandwidth product of the tapers."""
@@ -108,17 +113,19 @@ def multitaper_psd(x, rate_hz: float, *, nw: float = DEFAULT_NW, n_tapers: int |
     with unit-energy tapers ``w_k``; the factor 2 makes it one-sided, so
     ``sum S df`` is the variance. Frequencies from ``1/T`` to below Nyquist.
     """
-    x = np.asarray(x, float)
-    if x.ndim != 1 or len(x) < 16:
+    x = chk.floats("x", x, "Give the series as numbers.")
+    if len(x) < 16:
         raise InputError(f"a spectrum needs a 1-D series of at least 16 samples, got shape "
                          f"{x.shape}.")
     if not np.all(np.isfinite(x)):
         raise InputError("the series for the spectrum has missing or non-finite values.")
-    if not rate_hz > 0:
-        raise InputError(f"`rate_hz` must be > 0, got {rate_hz!r}.")
+    rate_hz = V.positive("rate_hz", rate_hz, "Give the sampling rate in Hz.")
+    nw = V.number("nw", nw, f"{DEFAULT_NW:g} is the default.")
     if not 1 <= nw < len(x) / 4:
         raise InputError(f"`nw` must be between 1 and n/4 = {len(x) / 4:g}, got {nw!r}.")
-    k = int(n_tapers) if n_tapers is not None else max(1, int(2 * nw) - 1)
+    k = chk.maybe(V.whole, "n_tapers", n_tapers, "Leave it out for 2 nw - 1.", minimum=1)
+    k = k if k is not None else max(1, int(2 * nw) - 1)
+    V.one_of("detrend", detrend, ("linear", "constant", "none"))
     if detrend != "none":
         x = signal.detrend(x, type=detrend)
     n = len(x)
@@ -138,10 +145,7 @@ def _band(spec: Spectrum, band_hz):
     default band of a window too short for its rate is empty, and the fits
     then report that instead of failing.
     """
-    lo, hi = spec.default_band() if band_hz is None else map(float, band_hz)
-    if band_hz is not None and not (0 < lo < hi):
-        raise InputError(f"`band_hz` must be (low, high) in Hz with 0 < low < high, got "
-                         f"{band_hz!r}.")
+    lo, hi = spec.default_band() if band_hz is None else chk.band_hz(band_hz)
     m = (spec.f_hz >= lo) & (spec.f_hz <= hi)
     return (lo, hi), m
 
@@ -179,6 +183,7 @@ def fit_power_law(spec: Spectrum, *, band_hz=None, level: float = 0.95,
     so the Fisher information ``K sum_j d ln S d ln S^T`` is divided by
     ``2 NW`` before the Wald interval ``beta +- z sqrt(I^-1)`` is formed.
     """
+    level = V.in_range("level", level, 0, 1, "0.95 is the default.", closed=False)
     (lo, hi), m = _band(spec, band_hz)
     f, s = spec.f_hz[m], spec.psd[m]
     k = spec.n_tapers
@@ -277,6 +282,8 @@ def fit_power_law_binned(spec: Spectrum, *, band_hz=None, bins_per_decade: int =
     FitResult
         params ``beta``, ``A``; errors ``beta`` (least squares); stats ``n_bins``.
     """
+    bins_per_decade = V.whole("bins_per_decade", bins_per_decade, "8 is the default.",
+                              minimum=1)
     (lo, hi), m = _band(spec, band_hz)
     f, s = spec.f_hz[m], spec.psd[m]
     name = "log-binned least squares"
@@ -309,7 +316,7 @@ def native_rate_hz(traj) -> float:
     return float(1 / np.median(np.diff(t)))
 
 
-def acceleration_series(traj, *, window_s=(PAPER_IMPACT_END_S, PAPER_COLLAPSE_S),
+def acceleration_series(traj, *, window_s=(C.IMPACT_END_S, C.COLLAPSE_S),
                         quantity: str = "a_from_y", rate_hz: float | None = None
                         ) -> tuple[np.ndarray, np.ndarray, float]:
     """The acceleration in a window, uniformly sampled, ready for a spectrum.
@@ -332,17 +339,13 @@ def acceleration_series(traj, *, window_s=(PAPER_IMPACT_END_S, PAPER_COLLAPSE_S)
         m/s^2 (N for ``"F"``).
     rate_hz : float
     """
+    lo, hi, quantity, rate_hz = _series_options(window_s, quantity, rate_hz)
     data, name = as_table(traj)
-    if quantity not in ("a_from_y", "a", "F"):
-        raise InputError(f"`quantity` must be 'a_from_y', 'a' or 'F', got {quantity!r}.")
     col = {"a_from_y": "y_m", "a": "a_m_s2", "F": "F_N"}[quantity]
     if col not in data.columns:
         raise InputError(f"{name}: the spectrum of {quantity!r} needs column {col!r}; use "
                          "quantity='a_from_y'.")
-    fs = native_rate_hz(traj) if rate_hz is None else float(rate_hz)
-    if not fs > 0:
-        raise InputError(f"`rate_hz` must be > 0, got {rate_hz!r}.")
-    lo, hi = map(float, window_s)
+    fs = native_rate_hz(traj) if rate_hz is None else rate_hz
     t = data["t_s"].to_numpy(float)
     x = data[col].to_numpy(float)
     ok = np.isfinite(x)
@@ -362,13 +365,22 @@ def acceleration_series(traj, *, window_s=(PAPER_IMPACT_END_S, PAPER_COLLAPSE_S)
     return tu, xu, fs
 
 
+def _series_options(window_s, quantity, rate_hz):
+    """The options of :func:`acceleration_series`, checked: (start, end, quantity, rate)."""
+    lo, hi = chk.window("window_s", window_s, "Give the window in s, like (0.02, 0.15).")
+    V.one_of("quantity", quantity, QUANTITIES)
+    rate_hz = chk.maybe(V.positive, "rate_hz", rate_hz, "Give the sampling rate in Hz, or "
+                        "None for the trajectory's own.")
+    return lo, hi, quantity, rate_hz
+
+
 def differentiator_gain(f_hz, rate_hz):
     """|H(f)|^2 / (2 pi f)^4 of the second central difference: ``(sin(pi f/fs)/(pi f/fs))^4``."""
     th = np.pi * np.asarray(f_hz, float) / rate_hz
     return (np.sinc(th / np.pi)) ** 4
 
 
-def drag_spectrum(traj, *, window_s=(PAPER_IMPACT_END_S, PAPER_COLLAPSE_S),
+def drag_spectrum(traj, *, window_s=(C.IMPACT_END_S, C.COLLAPSE_S),
                   quantity: str = "a_from_y", rate_hz: float | None = None,
                   nw: float = DEFAULT_NW, band_hz=None, level: float = 0.95) -> dict:
     """The drag spectrum of one trajectory with both power-law fits.
@@ -396,6 +408,12 @@ def drag_spectrum(traj, *, window_s=(PAPER_IMPACT_END_S, PAPER_COLLAPSE_S),
     >>> out["whittle"]["beta"], out["whittle"].stats["beta_lo"]  # doctest: +SKIP
     (2.05, 1.86)
     """
+    # bad options are errors; a window the data cannot fill is a failed fit
+    window_s = _series_options(window_s, quantity, rate_hz)[:2]
+    nw = V.number("nw", nw, f"{DEFAULT_NW:g} is the default.")
+    level = V.in_range("level", level, 0, 1, "0.95 is the default.", closed=False)
+    if band_hz is not None:
+        chk.band_hz(band_hz)
     try:
         _, x, fs = acceleration_series(traj, window_s=window_s, quantity=quantity,
                                        rate_hz=rate_hz)
@@ -425,8 +443,15 @@ def power_law_noise(n: int, rate_hz: float, beta: float, *, rms: float = 1.0, se
     ``corner_hz`` the spectrum is ``(f^2 + corner^2)^(-beta/2)``: flat below
     the corner (a finite memory), ``f^-beta`` well above it.
     """
+    n = V.whole("n", n, "Give the number of samples.", minimum=1)
+    rate_hz = V.positive("rate_hz", rate_hz, "Give the sampling rate in Hz.")
+    beta = V.number("beta", beta, "Give the spectral exponent, like 2.")
+    rms = V.positive("rms", rms, "Give the standard deviation of the series.", allow_zero=True)
+    oversample = V.whole("oversample", oversample, "8 is the default.", minimum=1)
+    corner_hz = V.positive("corner_hz", corner_hz, "Use 0 for a pure power law.",
+                           allow_zero=True)
     rng = np.random.default_rng(seed)
-    m = int(oversample) * int(n)
+    m = oversample * n
     f = np.fft.rfftfreq(m, 1 / rate_hz)
     amp = np.zeros_like(f)
     amp[1:] = (f[1:] ** 2 + corner_hz**2) ** (-beta / 4)

@@ -98,7 +98,10 @@ def demo(out="demo-out", *, preset: str = "paper", duration_s: float = 0.2,
     preset : str
         Simulation preset (``"paper"``: the shipped 15,000-grain bed).
     duration_s : float
-        Simulated time after impact, s (0.2 s: through the collapse's start).
+        Simulated time after impact, s. 0.2 s on purpose, shorter than the
+        :data:`~granimpact.constants.DURATION_S` of ``simulate`` and
+        ``report``: it reaches past the paper's collapse (0.15 s), which is
+        all the demo's fits need, and keeps ``make demo`` to a few minutes.
     progress : bool
         Progress bars on stderr.
 

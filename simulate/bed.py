@@ -23,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
+from granimpact import validation as V
 from granimpact.errors import InputError
 from granimpact.formats import atomic_path
 from simulate.config import BedConfig, ContactModel, SettleConfig
@@ -120,6 +121,12 @@ def check_bed(bed: Bed, *, where: str = "bed", max_overlap: float = 0.02) -> Non
         diameter. A bed at rest under its own weight overlaps by well under
         1% (k = 3.2e3 kg/s^2 against the weight of 74 layers).
     """
+    max_overlap = V.positive("max_overlap", max_overlap,
+                             "Give a fraction of the smaller diameter, like 0.02.",
+                             allow_zero=True)
+    if not isinstance(bed, Bed):
+        raise InputError(f"`bed` must be a simulate.Bed, got {type(bed).__name__}; read a bed "
+                         "file with simulate.Bed.load.")
     x, y, r = bed.x_m, bed.y_m, bed.r_m
     n = x.size
     if not (y.size == n and r.size == n and bed.m_kg.size == n):
@@ -358,7 +365,7 @@ def prepare_bed(config: BedConfig | None = None, *, model: ContactModel | None =
     config = config or BedConfig()
     model = model or ContactModel()
     settle_cfg = settle_cfg or SettleConfig()
-    seed = int(seed)
+    seed = V.whole("seed", seed, "Give the placement's seed, like 0.", minimum=0)
     folder = Path(cache_path) if cache_path is not None else cache_dir()
     # keyed by the law it is settled with: runs that differ only in their
     # tangential law share one bed
@@ -415,6 +422,7 @@ def prepare_preset_bed(preset="paper", *, seed: int = 0, out=None, cache: bool =
     """
     from simulate.config import Preset, get_preset
 
+    seed = V.whole("seed", seed, "Give the placement's seed, like 0.", minimum=0)
     pre = get_preset(preset) if isinstance(preset, str) else preset
     if not isinstance(pre, Preset):
         raise InputError(f"`preset` must be a preset name or simulate.Preset, got {preset!r}.")

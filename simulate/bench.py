@@ -6,6 +6,8 @@ import time
 
 import numpy as np
 
+from granimpact import constants as C
+from granimpact import validation as V
 from granimpact.errors import InputError
 from simulate.bed import SHIPPED_BEDS
 
@@ -19,8 +21,6 @@ def _bed_arrays(pre, grains):
     bed = prepare_bed(pre.bed, model=pre.model, settle_cfg=pre.settle)
     x, y, r, m, width = bed.x_m, bed.y_m, bed.r_m, bed.m_kg, bed.config.width_m
     if grains is not None:
-        if grains < 100:
-            raise InputError(f"`grains` must be >= 100, got {grains}.")
         reps = int(np.ceil(grains / x.size))
         if reps > 1:  # tile copies of the bed side by side
             x = np.concatenate([x + k * width for k in range(reps)])
@@ -35,7 +35,7 @@ def _bed_arrays(pre, grains):
 
 
 def bench(*, steps: int = 2000, preset="paper", threads: int | None = None,
-          grains: int | None = None, v0_m_s: float = 2.38, warmup: int = 200) -> dict:
+          grains: int | None = None, v0_m_s: float = C.BETA_V0_M_S, warmup: int = 200) -> dict:
     """Time ``steps`` steps of the bed with the projectile moving through it.
 
     The projectile starts just inside the bed surface at ``v0_m_s``, so the
@@ -53,21 +53,24 @@ def bench(*, steps: int = 2000, preset="paper", threads: int | None = None,
     from simulate.config import get_preset
     from simulate.simulation import Simulation
 
-    pre = get_preset(preset) if isinstance(preset, str) else preset
-    steps = int(steps)
-    if steps < 1:
-        raise InputError(f"`steps` must be >= 1, got {steps}.")
+    steps = V.whole("steps", steps, minimum=1)
+    warmup = V.whole("warmup", warmup, minimum=0)
+    v0_m_s = V.number("v0_m_s", v0_m_s, "Give the projectile's downward speed in m/s.")
+    if grains is not None:
+        grains = V.whole("grains", grains, minimum=100)
     if threads is not None:
-        if not 1 <= threads <= numba.config.NUMBA_NUM_THREADS:
+        threads = V.whole("threads", threads, minimum=1)
+        if threads > numba.config.NUMBA_NUM_THREADS:
             raise InputError(
                 f"`threads` must lie in 1..{numba.config.NUMBA_NUM_THREADS}, got {threads}.")
         numba.set_num_threads(threads)
+    pre = get_preset(preset) if isinstance(preset, str) else preset
     x, y, r, m, width, surface = _bed_arrays(pre, grains)
     rp = pre.projectile.radius_m
     sim = Simulation(np.append(x, 0.5 * width), np.append(y, surface + rp - 0.002),
                      np.append(r, rp), np.append(m, pre.projectile.mass_kg),
                      vy=np.append(np.zeros(x.size), -v0_m_s), width_m=width, model=pre.model,
-                     dt_s=1e-6, projectile=True)
+                     dt_s=C.DT_S, projectile=True)
     sim.advance(warmup, record_every=10)
     t = time.perf_counter()
     sim.advance(steps, record_every=10)

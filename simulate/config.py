@@ -8,27 +8,19 @@ A preset is a named set of configurations (:data:`PRESETS`), not a code path.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 
+from granimpact import constants as C
+from granimpact import validation as V
 from granimpact.errors import InputError
-
-G_M_S2 = 9.81
-"""Standard gravity used by the paper's reading of alpha (a = alpha v0 g), m/s^2."""
 
 DAMPING_MODES = ("heaviside", "symmetric")
 TANGENTIAL_MODES = ("viscous", "spring")
 
 
-def _positive(name: str, value, fix: str, *, allow_zero: bool = False) -> float:
-    try:
-        value = float(value)
-    except (TypeError, ValueError):
-        raise InputError(f"`{name}` must be a number, got {value!r}. {fix}") from None
-    bad = not math.isfinite(value) or (value < 0 if allow_zero else value <= 0)
-    if bad:
-        rel = ">= 0" if allow_zero else "> 0"
-        raise InputError(f"`{name}` must be {rel}, got {value:g}. {fix}")
-    return value
+def _check(config, name: str, validator, *args, **kwargs) -> None:
+    """Validate the field ``name`` of a frozen dataclass and store the converted value."""
+    object.__setattr__(config, name, validator(name, getattr(config, name), *args, **kwargs))
 
 
 @dataclass(frozen=True)
@@ -71,31 +63,24 @@ class ContactModel:
     See :mod:`simulate.contact` for the law itself.
     """
 
-    k_N_per_m: float = 3.2e3
-    gamma_n_per_s: float = 1e4
-    gamma_s_per_s: float = 8e3
-    mu: float = 0.28
+    k_N_per_m: float = C.K_N_PER_M
+    gamma_n_per_s: float = C.GAMMA_N_PER_S
+    gamma_s_per_s: float = C.GAMMA_S_PER_S
+    mu: float = C.MU
     damping: str = "heaviside"
     tangential: str = "viscous"
     kt_ratio: float = 2.0 / 7.0
 
     def __post_init__(self):
-        _positive("k_N_per_m", self.k_N_per_m, "The paper uses k = 3.2e3 kg/s^2.")
-        _positive("gamma_n_per_s", self.gamma_n_per_s, "Use 0 for no normal damping.",
-                  allow_zero=True)
-        _positive("gamma_s_per_s", self.gamma_s_per_s, "Use 0 for no tangential force.",
-                  allow_zero=True)
-        _positive("mu", self.mu, "Use 0 for frictionless contacts.", allow_zero=True)
-        if self.damping not in DAMPING_MODES:
-            raise InputError(
-                f"`damping` must be one of {', '.join(DAMPING_MODES)}, got {self.damping!r}."
-            )
-        if self.tangential not in TANGENTIAL_MODES:
-            raise InputError(
-                f"`tangential` must be one of {', '.join(TANGENTIAL_MODES)}, "
-                f"got {self.tangential!r}."
-            )
-        _positive("kt_ratio", self.kt_ratio, "The usual tangential stiffness is 2/7 of k.")
+        _check(self, "k_N_per_m", V.positive, f"The paper uses k = {C.K_N_PER_M:g} kg/s^2.")
+        _check(self, "gamma_n_per_s", V.positive, "Use 0 for no normal damping.",
+               allow_zero=True)
+        _check(self, "gamma_s_per_s", V.positive, "Use 0 for no tangential force.",
+               allow_zero=True)
+        _check(self, "mu", V.positive, "Use 0 for frictionless contacts.", allow_zero=True)
+        _check(self, "damping", V.one_of, DAMPING_MODES)
+        _check(self, "tangential", V.one_of, TANGENTIAL_MODES)
+        _check(self, "kt_ratio", V.positive, "The usual tangential stiffness is 2/7 of k.")
 
     @property
     def symmetric(self) -> bool:
@@ -155,31 +140,29 @@ class BedConfig:
         Gravity, m/s^2.
     """
 
-    n_small: int = 12600
-    n_large: int = 2400
-    d_small_m: float = 0.456e-2
-    d_large_m: float = 0.635e-2
-    m_small_kg: float = 0.049e-3
-    m_large_kg: float = 0.097e-3
-    width_m: float = 225 * 0.456e-2
-    target_area_fraction: float = 0.81
+    n_small: int = C.N_SMALL
+    n_large: int = C.N_LARGE
+    d_small_m: float = C.D_SMALL_M
+    d_large_m: float = C.D_LARGE_M
+    m_small_kg: float = C.M_SMALL_KG
+    m_large_kg: float = C.M_LARGE_KG
+    width_m: float = C.CONTAINER_WIDTH_D1 * C.D_SMALL_M
+    target_area_fraction: float = C.AREA_FRACTION
     tolerance: float = 0.02
-    g_m_s2: float = G_M_S2
+    g_m_s2: float = C.G_M_S2
 
     def __post_init__(self):
         for name in ("n_small", "n_large"):
-            v = getattr(self, name)
-            if not isinstance(v, int) or isinstance(v, bool) or v < 0:
-                raise InputError(f"`{name}` must be a whole number >= 0, got {v!r}.")
+            _check(self, name, V.whole, "Give a count of grains.", minimum=0)
         if self.n_small + self.n_large < 1:
             raise InputError("the bed needs at least one grain: `n_small` + `n_large` is 0.")
         for name in ("d_small_m", "d_large_m", "m_small_kg", "m_large_kg", "width_m"):
-            _positive(name, getattr(self, name), "Give it in SI units (m, kg).")
-        _positive("g_m_s2", self.g_m_s2, "Use 0 to switch gravity off.", allow_zero=True)
-        if not 0 < self.target_area_fraction < 0.92:
-            raise InputError(
-                f"`target_area_fraction` must lie in (0, 0.92), got {self.target_area_fraction}."
-            )
+            _check(self, name, V.positive, "Give it in SI units (m, kg).")
+        _check(self, "g_m_s2", V.positive, "Use 0 to switch gravity off.", allow_zero=True)
+        _check(self, "target_area_fraction", V.in_range, 0.0, 0.92,
+               f"The paper's bed is at {C.AREA_FRACTION:g}.", closed=False)
+        _check(self, "tolerance", V.positive, "Use 0 to accept only the target itself.",
+               allow_zero=True)
         if self.width_m < 4 * self.d_large_m:
             raise InputError(
                 f"`width_m` = {self.width_m:g} m holds fewer than 4 large grains across; "
@@ -190,27 +173,19 @@ class BedConfig:
     def n_grains(self) -> int:
         return self.n_small + self.n_large
 
-    @property
-    def grain_area_m2(self) -> float:
-        """Summed area of all grains, m^2."""
-        return math.pi / 4 * (self.n_small * self.d_small_m**2 + self.n_large * self.d_large_m**2)
-
-    @property
-    def expected_height_m(self) -> float:
-        """Bed height at the target area fraction, m: grain area / (width * fraction)."""
-        return self.grain_area_m2 / (self.width_m * self.target_area_fraction)
-
 
 @dataclass(frozen=True)
 class ProjectileConfig:
     """The projectile disk (paper: D = 9.8 d1 = 4.46 cm, 32.2 g)."""
 
-    diameter_m: float = 4.46e-2
-    mass_kg: float = 32.2e-3
+    diameter_m: float = C.PROJECTILE_DIAMETER_M
+    mass_kg: float = C.PROJECTILE_MASS_KG
 
     def __post_init__(self):
-        _positive("diameter_m", self.diameter_m, "The paper's projectile is 0.0446 m across.")
-        _positive("mass_kg", self.mass_kg, "The paper's projectile weighs 0.0322 kg.")
+        _check(self, "diameter_m", V.positive,
+               f"The paper's projectile is {C.PROJECTILE_DIAMETER_M:g} m across.")
+        _check(self, "mass_kg", V.positive,
+               f"The paper's projectile weighs {C.PROJECTILE_MASS_KG:g} kg.")
 
     @property
     def radius_m(self) -> float:
@@ -275,14 +250,10 @@ class SettleConfig:
 
     def __post_init__(self):
         for name in ("dt_s", "v_rest_m_s", "hold_s", "max_s", "lattice_gap"):
-            _positive(name, getattr(self, name), "See simulate.SettleConfig.")
-        _positive("drag_per_s", self.drag_per_s, "Use 0 for no air drag while settling.",
-                  allow_zero=True)
-        if self.tangential not in TANGENTIAL_MODES:
-            raise InputError(
-                f"`tangential` must be one of {', '.join(TANGENTIAL_MODES)}, "
-                f"got {self.tangential!r}."
-            )
+            _check(self, name, V.positive, "See simulate.SettleConfig.")
+        _check(self, "drag_per_s", V.positive, "Use 0 for no air drag while settling.",
+               allow_zero=True)
+        _check(self, "tangential", V.one_of, TANGENTIAL_MODES)
 
 
 @dataclass(frozen=True)
@@ -296,8 +267,13 @@ class Preset:
     settle: SettleConfig = field(default_factory=SettleConfig)
     description: str = ""
 
-    def to_dict(self) -> dict:
-        return asdict(self)
+    def __post_init__(self):
+        for name, kind in (("model", ContactModel), ("bed", BedConfig),
+                           ("projectile", ProjectileConfig), ("settle", SettleConfig)):
+            value = getattr(self, name)
+            if not isinstance(value, kind):
+                raise InputError(f"`{name}` of a preset must be a simulate.{kind.__name__}, "
+                                 f"got {type(value).__name__}.")
 
 
 PRESETS: dict[str, Preset] = {
@@ -307,7 +283,7 @@ PRESETS: dict[str, Preset] = {
     ),
     "small": Preset(
         name="small",
-        bed=BedConfig(n_small=1680, n_large=320, width_m=80 * 0.456e-2),
+        bed=BedConfig(n_small=1680, n_large=320, width_m=80 * C.D_SMALL_M),
         description=(
             "A 2000-grain bed with the paper's grains, 80 d1 wide, for quick runs and tests; "
             "deep enough for impacts up to about 1 m/s."
@@ -315,8 +291,8 @@ PRESETS: dict[str, Preset] = {
     ),
     "tiny": Preset(
         name="tiny",
-        bed=BedConfig(n_small=252, n_large=48, width_m=30 * 0.456e-2),
-        projectile=ProjectileConfig(diameter_m=2 * 0.456e-2 * 2, mass_kg=16 * 0.049e-3),
+        bed=BedConfig(n_small=252, n_large=48, width_m=30 * C.D_SMALL_M),
+        projectile=ProjectileConfig(diameter_m=2 * C.D_SMALL_M * 2, mass_kg=16 * C.M_SMALL_KG),
         description="300 grains and a 4 d1 projectile: the test suite's bed.",
     ),
 }

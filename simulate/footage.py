@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from granimpact import validation as V
 from granimpact.errors import InputError
 from granimpact.formats import Run, atomic_path, read_run, write_json
 
@@ -64,6 +65,11 @@ def render_footage(run, out, *, px_per_cm: float = 12.0, pre_impact_s: float = 0
     """
     import cv2
 
+    px_per_cm = V.positive("px_per_cm", px_per_cm, "Give the scale in pixels per cm, like 12.")
+    pre_impact_s = V.positive("pre_impact_s", pre_impact_s, "Give the free fall to show in s, "
+                              "or 0 for none.", allow_zero=True)
+    width_px = V.whole("width_px", width_px, minimum=1)
+    height_px = V.whole("height_px", height_px, minimum=1)
     out = Path(out)
     if out.suffix.lower() != ".avi":
         raise InputError(f"--out {out} must name an .avi video (Motion-JPEG), like v238.avi.")
@@ -72,10 +78,6 @@ def render_footage(run, out, *, px_per_cm: float = 12.0, pre_impact_s: float = 0
     if out.exists() and not overwrite:
         raise InputError(f"--out {out} exists; pass --overwrite to replace it, or another name.")
     run, fr = _frames(run)
-    if not px_per_cm > 0:
-        raise InputError(f"`px_per_cm` must be > 0, got {px_per_cm!r}.")
-    if not pre_impact_s >= 0:
-        raise InputError(f"`pre_impact_s` must be >= 0, got {pre_impact_s!r}.")
     meta = run.meta
     t = fr["t_s"]
     dt = float(np.median(np.diff(t))) if t.size > 1 else 1e-3

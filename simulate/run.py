@@ -9,7 +9,6 @@ force over chosen windows, and bed snapshots at chosen times.
 
 from __future__ import annotations
 
-import math
 import os
 import sys
 import time
@@ -21,10 +20,11 @@ import numpy as np
 import pandas as pd
 
 from granimpact import constants as C
+from granimpact import validation as V
 from granimpact.errors import InputError, Note
 from granimpact.formats import Run, Trajectory, memory_run, write_run
 from simulate.bed import Bed, check_bed, prepare_bed
-from simulate.config import Preset, _positive, get_preset
+from simulate.config import Preset, _check, get_preset
 from simulate.simulation import CONTACT_COLUMNS, PARALLEL_MIN_BODIES, Simulation, check_dt
 
 
@@ -71,46 +71,47 @@ class DropConfig:
     lead_time_s: float = 2e-5
 
     def __post_init__(self):
-        try:
-            v0 = float(self.v0_m_s)
-        except (TypeError, ValueError):
-            raise InputError(f"`v0` must be a speed in m/s, got {self.v0_m_s!r}.") from None
-        if not math.isfinite(v0) or v0 < 0:
-            raise InputError(
-                f"`v0` must be >= 0 (the downward impact speed, m/s), got {self.v0_m_s!r}; "
-                "the paper's runs use 1 to 4 m/s."
-            )
-        _positive("duration", self.duration_s, "Give the simulated time after impact in s.")
-        _positive("dt", self.dt_s, "The paper uses 1e-6 s.")
-        _positive("record_interval_s", self.record_interval_s, "The default is 1e-5 s.")
-        _positive("skin_m", self.skin_m, "The default is 5e-4 m.")
-        _positive("lead_time_s", self.lead_time_s, "The default is 2e-5 s.", allow_zero=True)
+        _check(self, "v0_m_s", V.positive, "Give the downward impact speed in m/s; the "
+               "paper's runs use 1 to 4 m/s.", allow_zero=True)
+        _check(self, "duration_s", V.positive, "Give the simulated time after impact in s.")
+        _check(self, "dt_s", V.positive, f"The paper uses {C.DT_S:g} s.")
+        _check(self, "record_interval_s", V.positive,
+               f"The default is {C.RECORD_INTERVAL_S:g} s.")
+        _check(self, "skin_m", V.positive, f"The default is {C.SKIN_M:g} m.")
+        _check(self, "frame_interval_s", V.positive, "Give an interval in s, or 0 for none.",
+               allow_zero=True)
+        _check(self, "lead_time_s", V.positive, "The default is 2e-5 s.", allow_zero=True)
         for name in ("record_interval_s", "frame_interval_s"):
             value = getattr(self, name)
-            ratio = value / self.dt_s
-            if (name == "frame_interval_s" and value == 0) or value < 0:
-                _positive(name, value, "Give an interval in s, or 0 for none.", allow_zero=True)
+            if name == "frame_interval_s" and value == 0:
                 continue
+            ratio = value / self.dt_s
             if abs(ratio - round(ratio)) > 1e-6 or round(ratio) < 1:
                 raise InputError(
                     f"`{name}` = {value:g} s must be a whole multiple of `dt` = {self.dt_s:g} s."
                 )
-        times = tuple(float(t) for t in self.snapshot_times_s)
+        times = V.numbers("snapshot_times_s", self.snapshot_times_s,
+                          "Give times after impact in s, like 0.02,0.05.")
         for t in times:
-            if not (0 <= t <= self.duration_s):
+            if t > self.duration_s:
                 raise InputError(
                     f"snapshot time {t:g} s lies beyond the run (0 to {self.duration_s:g} s); "
                     "drop it or raise the duration (duration_s, --duration)."
                 )
         object.__setattr__(self, "snapshot_times_s", tuple(sorted(set(times))))
+        try:
+            windows = list(self.contact_windows_s)
+        except TypeError:
+            raise InputError(f"`contact_windows_s` must be a list of (start, end) pairs in s, "
+                             f"got {self.contact_windows_s!r}.") from None
         wins = []
-        for w in self.contact_windows_s:
-            try:
-                a, b = (float(v) for v in w)
-            except (TypeError, ValueError):
-                raise InputError(
-                    f"a contact window is a pair (start, end) in s, got {w!r}.") from None
-            if not (0 <= a < b):
+        for w in windows:
+            pair = V.numbers("contact_windows_s", w, "A contact window is a pair (start, end) "
+                             "in s, like 0.1,0.108.")
+            if len(pair) != 2:
+                raise InputError(f"a contact window is a pair (start, end) in s, got {w!r}.")
+            a, b = pair
+            if not a < b:
                 raise InputError(f"contact window {w!r} must satisfy 0 <= start < end, in s.")
             if a >= self.duration_s:
                 raise InputError(
@@ -218,6 +219,7 @@ def run_drop(v0_m_s: float, *, out=None, preset: str | Preset = "paper",
     >>> run.snapshot_times_s  # the paper's 0.05, 0.12 and 0.2 s lie beyond 0.03 s
     (0.02,)
     """
+    seed = V.whole("seed", seed, "Give the bed's placement seed, like 0.", minimum=0)
     pre = get_preset(preset) if isinstance(preset, str) else preset
     if not isinstance(pre, Preset):
         raise InputError(f"`preset` must be a preset name or simulate.Preset, got {preset!r}.")
@@ -281,7 +283,7 @@ def run_drop(v0_m_s: float, *, out=None, preset: str | Preset = "paper",
         "v0_m_s": float(drop.v0_m_s),
         "t_impact": "t = 0 at the projectile's first contact with a grain; released "
                     f"{n_lead * drop.dt_s:g} s before at {v_release:.6g} m/s",
-        "seed": int(seed),
+        "seed": seed,
         "config": {"preset": pre.name, "model": asdict(pre.model), "bed": asdict(bed.config),
                    "projectile": asdict(proj), "settle": asdict(pre.settle),
                    "run": {**asdict(drop), "contact_windows_s": list(drop.contact_windows_s)}},
@@ -333,8 +335,11 @@ def _duration(seconds: float) -> str:
 
 def _within(given, default, duration_s, what: str) -> tuple:
     """``given``; if it is the default, without the times beyond ``duration_s``, with a note."""
-    if tuple(map(_tupled, given)) != tuple(map(_tupled, default)):
-        return tuple(given)
+    try:
+        if tuple(map(_tupled, given)) != tuple(map(_tupled, default)):
+            return given
+    except TypeError:
+        return given  # not a sequence: DropConfig says what is wrong with it
     try:
         duration = float(duration_s)
     except (TypeError, ValueError):

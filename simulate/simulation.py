@@ -14,9 +14,11 @@ import warnings
 
 import numpy as np
 
+from granimpact import constants as C
+from granimpact import validation as V
 from granimpact.errors import InputError
 from simulate import _kernels as K
-from simulate.config import G_M_S2, ContactModel
+from simulate.config import ContactModel
 
 #: Columns of the projectile record returned by :meth:`Simulation.advance`.
 RECORD_COLUMNS = ("x_m", "y_m", "vx_m_s", "vy_m_s", "Fx_N", "Fy_N", "n_contacts")
@@ -29,12 +31,21 @@ PARALLEL_MIN_BODIES = 3000
 CONTACT_COLUMNS = ("grain", "fx_N", "fy_N", "fn_N", "ft_N", "x_m", "y_m")
 
 
-def _array(name, value, n):
-    a = np.asarray(value, dtype=np.float64)
-    if a.ndim == 0:
-        a = np.full(n, float(a))
-    if a.shape != (n,):
-        raise InputError(f"`{name}` must have shape ({n},), got {a.shape}.")
+def _array(name, value, n=None):
+    """``value`` as a float64 copy of shape ``(n,)`` (a scalar is broadcast), all finite;
+    with ``n=None`` any non-empty 1-D array."""
+    try:
+        a = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise InputError(f"`{name}` must be an array of numbers, got {value!r}.") from None
+    if n is None:
+        if a.ndim != 1 or a.size == 0:
+            raise InputError(f"`{name}` must be a non-empty 1-D array, got shape {a.shape}.")
+    else:
+        if a.ndim == 0:
+            a = np.full(n, float(a))
+        if a.shape != (n,):
+            raise InputError(f"`{name}` must have shape ({n},), got {a.shape}.")
     if not np.all(np.isfinite(a)):
         bad = int(np.flatnonzero(~np.isfinite(a))[0])
         raise InputError(f"`{name}` is not finite at body {bad} ({a[bad]}); check the input.")
@@ -80,13 +91,10 @@ class Simulation:
     """
 
     def __init__(self, x, y, r, m, *, vx=None, vy=None, omega=None, width_m,
-                 model: ContactModel | None = None, g_m_s2=G_M_S2, dt_s=1e-6,
-                 skin_m=5e-4, walls=True, projectile=False, t0_s=0.0, drag_per_s=0.0):
-        x = np.asarray(x, dtype=np.float64)
-        if x.ndim != 1 or x.size == 0:
-            raise InputError(f"`x` must be a non-empty 1-D array, got shape {x.shape}.")
-        n = x.size
-        self.x = _array("x", x, n)
+                 model: ContactModel | None = None, g_m_s2=C.G_M_S2, dt_s=C.DT_S,
+                 skin_m=C.SKIN_M, walls=True, projectile=False, t0_s=0.0, drag_per_s=0.0):
+        self.x = _array("x", x)
+        n = self.x.size
         self.y = _array("y", y, n)
         self.r = _array("r", r, n)
         self.m = _array("m", m, n)
@@ -103,19 +111,15 @@ class Simulation:
         if not isinstance(self.model, ContactModel):
             raise InputError(
                 f"`model` must be a simulate.ContactModel, got {type(model).__name__}.")
-        self.width_m = float(width_m)
-        if not (math.isfinite(self.width_m) and self.width_m > 0):
-            raise InputError(f"`width_m` must be > 0, got {width_m!r}.")
-        self.g_m_s2 = float(g_m_s2)
-        self.drag_per_s = float(drag_per_s)
+        self.width_m = V.positive("width_m", width_m, "Give the box's inner width in m.")
+        self.g_m_s2 = V.number("g_m_s2", g_m_s2, "Give gravity in m/s^2, or 0 for none.")
+        self.drag_per_s = V.positive("drag_per_s", drag_per_s, "Use 0 for no background drag.",
+                                     allow_zero=True)
         self.walls = bool(walls)
-        self.skin_m = float(skin_m)
-        if not (self.skin_m > 0):
-            raise InputError(f"`skin_m` must be > 0, got {skin_m!r}; 5e-4 m suits the paper's bed.")
+        self.skin_m = V.positive("skin_m", skin_m,
+                                 f"{C.SKIN_M:g} m suits the paper's bed.")
         self.dt_s = check_dt(dt_s, self.model, float(self.m.min()))
         self.has_projectile = bool(projectile)
-        if self.has_projectile and n < 1:
-            raise InputError("`projectile=True` needs at least the projectile body.")
         self.n_grains = n - 1 if self.has_projectile else n
         self.ip = n - 1 if self.has_projectile else -1
         if self.walls:
@@ -133,7 +137,7 @@ class Simulation:
         self.fy = np.zeros(n)
         self.tq = np.zeros(n)
         self.step = 0
-        self.t0_s = float(t0_s)
+        self.t0_s = V.number("t0_s", t0_s, "Give the time of the initial state in s.")
         self.stats = np.zeros(3, np.int64)  # grain rebuilds, projectile rebuilds, reallocations
         self._xref = np.empty(self.n_grains)
         self._yref = np.empty(self.n_grains)
@@ -216,13 +220,14 @@ class Simulation:
             :data:`RECORD_COLUMNS`, and with ``record_contacts`` ``contacts``:
             a list of (n_c, 7) arrays with :data:`CONTACT_COLUMNS`.
         """
-        n_steps = int(n_steps)
-        if n_steps < 0:
-            raise InputError(f"`n_steps` must be >= 0, got {n_steps}.")
+        n_steps = V.whole("n_steps", n_steps, minimum=0)
+        record_every = V.whole("record_every", record_every, "Use 0 to record nothing.",
+                               minimum=0)
+        record_phase = V.whole("record_phase", record_phase)
         s0 = self.step
         offset = 0
         if record_every > 0 and self.ip >= 0:
-            offset = (-int(record_phase)) % record_every
+            offset = (-record_phase) % record_every
             first = ((s0 + offset) // record_every + 1) * record_every - offset
             steps = np.arange(first, s0 + n_steps + 1, record_every)
         else:
@@ -360,17 +365,13 @@ def check_dt(dt_s, model: ContactModel, m_min_kg: float) -> float:
     UserWarning
         If a contact of the lightest bodies lasts fewer than 20 steps.
     """
-    try:
-        dt = float(dt_s)
-    except (TypeError, ValueError):
-        raise InputError(f"`dt` must be a number of seconds, got {dt_s!r}.") from None
+    dt = V.positive("dt", dt_s, f"The paper uses {C.DT_S:g} s.")
     limit = model.stable_dt_s(m_min_kg)
-    if not (math.isfinite(dt) and dt > 0):
-        raise InputError(f"`dt` must be > 0, got {dt_s!r}; the paper uses 1e-6 s.")
     if dt >= limit:
         raise InputError(
             f"`dt` = {dt:g} s is unstable for k = {model.k_N_per_m:g} kg/s^2 and the lightest "
-            f"mass {m_min_kg:.3g} kg: the stable limit is {limit:.3g} s; use 1e-6 s as the paper."
+            f"mass {m_min_kg:.3g} kg: the stable limit is {limit:.3g} s; use {C.DT_S:g} s as "
+            "the paper."
         )
     tc = model.contact_time_s(0.5 * m_min_kg)
     if dt > tc / 20:

@@ -1,11 +1,22 @@
 """Bad input: one line naming the value and the fix, exit 2, nothing half-written."""
 
+import inspect
+
 import numpy as np
 import pytest
 
 from granimpact.cli import main
 from granimpact.errors import InputError
-from simulate import Bed, BedConfig, ContactModel, DropConfig, get_preset, run_drop
+from simulate import (
+    Bed,
+    BedConfig,
+    ContactModel,
+    DropConfig,
+    ProjectileConfig,
+    SettleConfig,
+    get_preset,
+    run_drop,
+)
 
 
 def _cli(capsys, *args):
@@ -17,7 +28,7 @@ def _cli(capsys, *args):
 @pytest.mark.parametrize("args, words", [
     (["--v0", "-1"], ["v0", "-1", ">= 0"]),
     (["--v0", "1", "--dt", "0"], ["dt", "> 0"]),
-    (["--v0", "1", "--dt", "5e-4"], ["unstable", "stable limit", "1e-6"]),
+    (["--v0", "1", "--dt", "5e-4"], ["unstable", "stable limit", "1e-06"]),
     (["--v0", "1", "--preset", "moon"], ["unknown preset", "moon", "paper"]),
     (["--v0", "1", "--duration", "0.1", "--snapshots", "0.02,0.2"], ["0.2", "beyond"]),
     (["--v0", "1", "--snapshots", "0.02,abc"], ["--snapshots", "abc"]),
@@ -79,3 +90,104 @@ def test_existing_run_is_kept_when_a_new_one_fails(tmp_path):
     with pytest.raises(InputError):
         run_drop(-2.0, out=out, preset="tiny", progress=False)
     assert (out / "trajectory.csv").read_text() == "old"
+
+
+# --- a string where a number belongs: InputError naming it, for every public function ----
+
+def _numeric(fn, *, extra=(), other=()):
+    """The parameters of ``fn`` that take numbers: a numeric default, or named in ``extra``.
+
+    Every other parameter must be named in ``other``, so that a new parameter is
+    classified here before it can slip past these tests.
+    """
+    sig = inspect.signature(fn)
+    out = []
+    for p in sig.parameters.values():
+        if p.kind in (p.VAR_KEYWORD, p.VAR_POSITIONAL) or p.name == "self":
+            continue
+        d = p.default
+        if p.name in extra or (isinstance(d, (int, float)) and not isinstance(d, bool)):
+            out.append(p.name)
+        else:
+            assert p.name in other, f"{fn.__qualname__}: classify parameter {p.name!r}"
+    return out
+
+
+def _rejects(fn, name, *args, **kwargs):
+    """``fn(*args, **kwargs)`` raises InputError naming ``name`` and the value 'abc'."""
+    with pytest.raises(InputError) as exc:
+        fn(*args, **kwargs)
+    msg = str(exc.value)
+    assert "abc" in msg and name.split("_")[0] in msg, msg
+    assert len(msg.splitlines()) == 1
+
+
+def _bad(name):
+    """'abc' in the shape the parameter takes."""
+    if name in ("snapshot_times_s", "x", "y", "r", "m", "vx", "vy", "omega"):
+        return ["abc"]
+    if name == "contact_windows_s":
+        return [("abc", 0.1)]
+    return "abc"
+
+
+_TINY = (np.array([0.01, 0.02]), np.array([0.003, 0.003]), np.full(2, 2.28e-3),
+         np.full(2, 0.049e-3))
+
+CONFIGS = [
+    (ContactModel, {}, (), ("damping", "tangential")),
+    (BedConfig, {}, (), ()),
+    (ProjectileConfig, {}, (), ()),
+    (SettleConfig, {}, (), ("tangential",)),
+    (DropConfig, {"v0_m_s": 1.0}, ("v0_m_s", "snapshot_times_s", "contact_windows_s"), ()),
+]
+
+
+@pytest.mark.parametrize("cls, valid, extra, other", CONFIGS, ids=lambda c: getattr(
+    c, "__name__", ""))
+def test_configurations_reject_a_string_for_a_number(cls, valid, extra, other):
+    names = _numeric(cls, extra=extra, other=other)
+    assert names
+    for name in names:
+        _rejects(cls, name, **{**valid, name: _bad(name)})
+
+
+def test_engine_and_runs_reject_a_string_for_a_number(tmp_path):
+    from simulate import (
+        Simulation,
+        bench,
+        check_bed,
+        prepare_bed,
+        prepare_preset_bed,
+        render_footage,
+    )
+
+    x, y, r, m = _TINY
+    kw = {"width_m": 0.05}
+    names = _numeric(Simulation, extra=("x", "y", "r", "m", "vx", "vy", "omega", "width_m"),
+                     other=("model", "walls", "projectile"))
+    for name in names:
+        args = dict(zip("xyrm", (x, y, r, m)), **kw)
+        _rejects(Simulation, name, **{**args, name: _bad(name)})
+    sim = Simulation(x, y, r, m, **kw)
+    for name in _numeric(sim.advance, extra=("n_steps",), other=("record_contacts",)):
+        _rejects(sim.advance, name, **{"n_steps": 1, name: "abc"})
+    bed = Bed(x_m=x, y_m=y, r_m=r, m_kg=m, config=BedConfig(n_small=2, n_large=0, width_m=0.05))
+    for name in _numeric(check_bed, other=("bed", "where")):
+        _rejects(check_bed, name, bed, **{name: "abc"})
+    for fn, other in ((prepare_bed, ("config", "model", "settle_cfg", "cache", "cache_path",
+                                      "progress")),
+                      (prepare_preset_bed, ("preset", "out", "cache", "progress"))):
+        for name in _numeric(fn, other=other):
+            _rejects(fn, name, **{name: "abc"}, progress=False)
+    for name in _numeric(run_drop, extra=("v0_m_s", "snapshot_times_s", "contact_windows_s"),
+                         other=("out", "preset", "damping", "tangential", "bed", "progress",
+                                "cache")):
+        args = {"v0_m_s": 1.0, "preset": "tiny", "progress": False}
+        _rejects(run_drop, name, **{**args, name: _bad(name)})
+    for name in _numeric(bench, extra=("threads", "grains"), other=("preset",)):
+        _rejects(bench, name, **{name: "abc"})
+    for name in _numeric(render_footage, other=("run", "out", "overwrite", "progress")):
+        _rejects(render_footage, name, tmp_path / "none", tmp_path / "v.avi",
+                 **{name: "abc"}, progress=False)
+    assert list(tmp_path.iterdir()) == []  # nothing was written
