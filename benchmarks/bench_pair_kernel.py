@@ -237,8 +237,9 @@ def main(argv=None) -> int:
 
     fx, fy, tq = (np.empty(n) for _ in range(3))
     rows = [("kernel (simulate._kernels.pair_forces)",
-             per_pair(lambda: K.pair_forces(*s, n, pstart, pj, pslot, k, gn, gs, mu, False, 0.0,
-                                            0.0, ph, fx, fy, tq, spx, spy, spt)))]
+             per_pair(lambda: K.pair_forces(*s, n, pstart, pj, pslot,
+                                            (k, gn, gs, mu, False, 0.0), 0.0, ph, fx, fy, tq,
+                                            spx, spy, spt)))]
     slot = pslot[:n_pairs]
     ref = np.stack([spx[slot], spy[slot], spt[slot]], axis=1)  # force on i, torque on j
     rows.append(("own values hoisted", per_pair(

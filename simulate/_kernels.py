@@ -7,6 +7,25 @@ dispatches. Each kernel has a plain-NumPy reference in
 Bodies are numbered ``0 .. n - 1`` for the grains and ``n`` for the
 projectile when there is one (``ip >= 0``).
 
+What the kernels share travels in tuples, unpacked where they are used
+(numba passes a tuple's members as it would the arguments themselves):
+
+- ``law = (k, gamma_n, gamma_s, mu, symmetric, kt)``, the contact law of
+  :class:`simulate.ContactModel`, to every kernel that evaluates it;
+- ``box = (width, walls, g, drag)``;
+- ``B = (x, y, vx, vy, w, r, m, inv_m, inv_i)``, the bodies, and
+  ``F = (fx, fy, tq)``, their forces and torques;
+- ``L``, the grains' list (below), ``Q = (qj, qidx, qfx, qfy, qtb, qh)``,
+  the projectile's, and ``refs = (xref, yref, pref)``, where the lists were
+  built.
+
+Only the serial kernels take the array tuples; the parallel ones
+(``prange``) take their arrays one by one, because numba 0.68 loses the
+writes to an array taken out of a tuple inside a parallel region
+(numba/numba#5872: ``fx, fy = F`` before a ``prange`` loop that sets
+``fx[i]`` leaves ``fx`` unchanged). Tuples of numbers (``law``, ``box``)
+are safe there.
+
 Neighbour lists
 ---------------
 - grain pairs: a half list in CSR form. The pairs of grain ``i`` (with
@@ -233,12 +252,13 @@ def build_projectile_list(x, y, r, n, ip, skin, qj, qidx):
 # --------------------------------------------------------------------------
 
 @njit(inline="always", **JIT)
-def _body_pair(i, j, x, y, vx, vy, w, r, m, k, gn, gs, mu, sym, xi, kt, dth):
+def _body_pair(i, j, x, y, vx, vy, w, r, m, law, xi, dth):
     """Whether bodies ``i`` and ``j`` touch, and the force of ``j`` on ``i``.
 
     Returns (touching, f, dx, dy) with ``f`` as :func:`simulate.contact.pair_force`
     (zeros when apart) and (dx, dy) the centre of ``j`` minus that of ``i``.
     """
+    k, gn, gs, mu, sym, kt = law
     dx = x[j] - x[i]
     dy = y[j] - y[i]
     rs = r[i] + r[j]
@@ -252,35 +272,36 @@ def _body_pair(i, j, x, y, vx, vy, w, r, m, k, gn, gs, mu, sym, xi, kt, dth):
 
 
 @njit(parallel=True, **JIT)
-def pair_forces(x, y, vx, vy, w, r, m, n, pstart, pj, pslot, k, gn, gs, mu, sym, kt, dth, ph,
-                fx, fy, tq, spx, spy, spt):
+def pair_forces(x, y, vx, vy, w, r, m, n, pstart, pj, pslot, law, dth, ph, fx, fy, tq,
+                spx, spy, spt):
     """The force of every grain pair, once.
 
     ``fx[i]``, ``fy[i]``, ``tq[i]`` become the sums over grain ``i``'s own
     pairs; each pair's force on ``i`` and torque on ``j`` go to ``j``'s slot
     ``pslot[p]`` of ``spx``, ``spy``, ``spt`` (``j`` feels ``-spx``, ``-spy``).
     """
+    k, gn, gs, mu, sym, kt = law
     # the row is inlined with the law fixed, so the paper's law carries no spring code
     if kt > 0.0:
         for i in prange(n):
-            _pair_row(i, x, y, vx, vy, w, r, m, pstart, pj, pslot, k, gn, gs, mu, sym, kt, dth,
-                      True, ph, fx, fy, tq, spx, spy, spt)
+            _pair_row(i, x, y, vx, vy, w, r, m, pstart, pj, pslot, law, dth, True, ph, fx,
+                      fy, tq, spx, spy, spt)
     else:
         for i in prange(n):
-            _pair_row(i, x, y, vx, vy, w, r, m, pstart, pj, pslot, k, gn, gs, mu, sym, 0.0, 0.0,
-                      False, ph, fx, fy, tq, spx, spy, spt)
+            _pair_row(i, x, y, vx, vy, w, r, m, pstart, pj, pslot, (k, gn, gs, mu, sym, 0.0),
+                      0.0, False, ph, fx, fy, tq, spx, spy, spt)
 
 
 @njit(inline="always", **JIT)
-def _pair_row(i, x, y, vx, vy, w, r, m, pstart, pj, pslot, k, gn, gs, mu, sym, kt, dth, spring,
-              ph, fx, fy, tq, spx, spy, spt):
+def _pair_row(i, x, y, vx, vy, w, r, m, pstart, pj, pslot, law, dth, spring, ph, fx, fy, tq,
+              spx, spy, spt):
     """Grain ``i``'s row of :func:`pair_forces`; ``spring`` reads and writes ``ph``."""
     a = 0.0
     b = 0.0
     c = 0.0
     for p in range(pstart[i], pstart[i + 1]):
-        f = _body_pair(i, np.uint64(pj[p]), x, y, vx, vy, w, r, m, k, gn, gs, mu, sym,
-                       ph[p] if spring else 0.0, kt, dth)[1]
+        f = _body_pair(i, np.uint64(pj[p]), x, y, vx, vy, w, r, m, law,
+                       ph[p] if spring else 0.0, dth)[1]
         slot = np.uint64(pslot[p])
         spx[slot] = f[0]
         spy[slot] = f[1]
@@ -306,8 +327,9 @@ def _wall_dist(code, xi, yi, width):
 
 
 @njit(inline="always", **JIT)
-def _walls(i, xi, yi, vxi, vyi, wi, ri, mi, width, k, gn, gs, mu, sym, kt, dth, wh):
+def _walls(i, xi, yi, vxi, vyi, wi, ri, mi, width, law, dth, wh):
     """Force and torque of the left wall, right wall and floor on body ``i``."""
+    k, gn, gs, mu, sym, kt = law
     fx = 0.0
     fy = 0.0
     tq = 0.0
@@ -329,17 +351,20 @@ def _walls(i, xi, yi, vxi, vyi, wi, ri, mi, width, k, gn, gs, mu, sym, kt, dth, 
 
 
 @njit(**JIT)
-def projectile_forces(x, y, vx, vy, w, r, m, ip, qj, nq, width, walls, g,
-                      k, gn, gs, mu, sym, kt, dth, qh, wh, fx, fy, tq, qfx, qfy, qtb, pc,
-                      pc_row):
+def projectile_forces(B, ip, Q, nq, box, law, dth, wh, F, pc, pc_row):
     """Forces between the projectile and its grains; walls; gravity.
 
-    Writes the projectile's force and torque, and the reaction on each of
-    its grains into ``qfx``, ``qfy``, ``qtb`` (summed later by the grain).
-    When ``pc_row >= 0``, every contact is stored in ``pc[pc_row, c]`` as
-    (grain, fx, fy, fn, ft, cx, cy) of the force of the grain on the
-    projectile. Returns (number of contacts, grains' fx on it, fy on it).
+    Writes the projectile's force and torque into ``F``, and the reaction on
+    each of its grains into ``qfx``, ``qfy``, ``qtb`` of ``Q`` (summed later
+    by the grain). When ``pc_row >= 0``, every contact is stored in
+    ``pc[pc_row, c]`` as (grain, fx, fy, fn, ft, cx, cy) of the force of the
+    grain on the projectile. Returns (number of contacts, grains' fx on it,
+    fy on it).
     """
+    x, y, vx, vy, w, r, m, _, _ = B
+    qj, _, qfx, qfy, qtb, qh = Q
+    width, walls, g, _ = box
+    fx, fy, tq = F
     xp = x[ip]
     yp = y[ip]
     vxp = vx[ip]
@@ -351,12 +376,11 @@ def projectile_forces(x, y, vx, vy, w, r, m, ip, qj, nq, width, walls, g,
     fyg = 0.0
     tqp = 0.0
     nc = 0
-    spring = kt > 0.0
+    spring = law[5] > 0.0
     for a in range(nq):
         j = qj[a]
         xi = qh[a] if spring else 0.0
-        touching, f, dx, dy = _body_pair(ip, j, x, y, vx, vy, w, r, m, k, gn, gs, mu, sym,
-                                         xi, kt, dth)
+        touching, f, dx, dy = _body_pair(ip, j, x, y, vx, vy, w, r, m, law, xi, dth)
         if spring:
             qh[a] = f[6]
         if not touching:
@@ -383,7 +407,7 @@ def projectile_forces(x, y, vx, vy, w, r, m, ip, qj, nq, width, walls, g,
     fxp = fxg
     fyp = fyg - mp * g
     if walls:
-        f = _walls(ip, xp, yp, vxp, vyp, wp, rp, mp, width, k, gn, gs, mu, sym, kt, dth, wh)
+        f = _walls(ip, xp, yp, vxp, vyp, wp, rp, mp, width, law, dth, wh)
         fxp += f[0]
         fyp += f[1]
         tqp += f[2]
@@ -413,9 +437,8 @@ def partner_sums(n, mstart, sown, spx, spy, spt, fx, fy, tq):
 
 
 @njit(parallel=True, **JIT)
-def sum_kick_drift(x, y, vx, vy, w, r, m, inv_m, inv_i, n,
-                   qidx, qfx, qfy, qtb, has_q, width, walls, g, drag,
-                   k, gn, gs, mu, sym, kt, dth, wh, fx, fy, tq, h, dt, xref, yref, lim2):
+def sum_kick_drift(x, y, vx, vy, w, r, m, inv_m, inv_i, n, qidx, qfx, qfy, qtb, has_q, box,
+                   law, dth, wh, fx, fy, tq, h, dt, xref, yref, lim2):
     """Each grain completes its forces, then ``v += h f/m`` and, if ``dt > 0``,
     ``x += dt v``. Returns how many grains are now more than ``sqrt(lim2)``
     from where the list was built.
@@ -423,9 +446,11 @@ def sum_kick_drift(x, y, vx, vy, w, r, m, inv_m, inv_i, n,
     Summation order per grain (fixed): its own pairs and then the pairs
     where it is the partner (already in ``fx``, ``fy``, ``tq`` from
     :func:`pair_forces` and :func:`partner_sums`), the projectile, the
-    walls, gravity and drag. ``drag`` (1/s) is a background drag ``-m drag v`` (bed
-    preparation only).
+    walls, gravity and drag. ``drag`` of ``box`` (1/s) is a background drag
+    ``-m drag v`` (bed preparation only).
     """
+    width, walls, g, drag = box
+    kt = law[5]
     over = 0
     for i in prange(n):
         xi = x[i]
@@ -447,8 +472,7 @@ def sum_kick_drift(x, y, vx, vy, w, r, m, inv_m, inv_i, n,
         # only a grain within a radius of a wall can touch it; with springs, every
         # grain visits its walls, to forget the springs of contacts that opened
         if walls and (kt > 0.0 or xi < ri or yi < ri or xi > width - ri):
-            f = _walls(i, xi, yi, vxi, vyi, wi, ri, mi, width, k, gn, gs, mu, sym, kt, dth,
-                       wh)
+            f = _walls(i, xi, yi, vxi, vyi, wi, ri, mi, width, law, dth, wh)
             fxi += f[0]
             fyi += f[1]
             tqi += f[2]
@@ -505,12 +529,14 @@ def kick_drift(x, y, vx, vy, w, fx, fy, tq, inv_m, inv_i, nbody, h, dt, xref, yr
 
 
 @njit(**JIT)
-def _rebuild(x, y, r, n, skin, L, xref, yref, stats, kt):
+def _rebuild(B, n, skin, L, refs, stats, kt):
     """Rebuild the grain list in the arrays of ``L``, growing them as needed.
 
     With tangential springs (``kt > 0``) each pair of the new list takes its
     spring from the same pair in the old list (0 for a new pair).
     """
+    x, y, _, _, _, r, _, _, _ = B
+    xref, yref, _ = refs
     scratch, cnt, pstart, pj, mstart, mlist, pslot, spx, spy, spt, ph, sown = L
     spring = kt > 0.0
     if spring:
@@ -559,13 +585,15 @@ def _rebuild(x, y, r, n, skin, L, xref, yref, stats, kt):
 
 
 @njit(**JIT)
-def _rebuild_projectile(x, y, r, n, ip, skin, Q, nq, pref, stats, kt):
+def _rebuild_projectile(B, n, ip, skin, Q, nq, refs, stats, kt):
     """Rebuild the projectile's list (springs carried over by grain, ``kt > 0``)."""
     # twice the skin. This list is rebuilt with every rebuild of the grains' list
     # (and when the projectile has moved skin/2), so since it was built each grain
     # has moved less than a skin (skin/2 before it, skin/2 after, both measured
     # from the grains' last rebuild) and the projectile less than skin/2: a grain
     # outside R + r_j + 2 skin then cannot reach R + r_j before the next rebuild.
+    x, y, _, _, _, r, _, _, _ = B
+    pref = refs[2]
     qj, qidx, qfx, qfy, qtb, qh = Q
     spring = kt > 0.0
     if spring:
@@ -594,46 +622,41 @@ def _rebuild_projectile(x, y, r, n, ip, skin, Q, nq, pref, stats, kt):
 
 
 @njit(**JIT)
-def step_forces(x, y, vx, vy, w, r, m, inv_m, inv_i, n, ip, L, Q, nq, width, walls, g, drag,
-                k, gn, gs, mu, sym, kt, dth, wh, fx, fy, tq, h, dt, xref, yref, lim2, pc,
-                pc_row):
+def step_forces(B, n, ip, L, Q, nq, box, law, dth, wh, F, h, dt, refs, lim2, pc, pc_row):
     """Forces at the current state, then the grains' kick (and drift).
 
     The projectile is not moved here. Returns (grains over the skin,
     projectile contacts, grains' fx on the projectile, fy on it).
     """
-    scratch, cnt, pstart, pj, mstart, mlist, pslot, spx, spy, spt, ph, sown = L
-    qj, qidx, qfx, qfy, qtb, qh = Q
-    pair_forces(x, y, vx, vy, w, r, m, n, pstart, pj, pslot, k, gn, gs, mu, sym, kt, dth, ph,
-                fx, fy, tq, spx, spy, spt)
+    x, y, vx, vy, w, r, m, inv_m, inv_i = B
+    _, _, pstart, pj, mstart, _, pslot, spx, spy, spt, ph, sown = L
+    _, qidx, qfx, qfy, qtb, _ = Q
+    fx, fy, tq = F
+    xref, yref, _ = refs
+    pair_forces(x, y, vx, vy, w, r, m, n, pstart, pj, pslot, law, dth, ph, fx, fy, tq,
+                spx, spy, spt)
     nc = 0
     fxg = 0.0
     fyg = 0.0
     if ip >= 0:
-        nc, fxg, fyg = projectile_forces(x, y, vx, vy, w, r, m, ip, qj, nq, width, walls, g,
-                                         k, gn, gs, mu, sym, kt, dth, qh, wh, fx, fy, tq,
-                                         qfx, qfy, qtb, pc, pc_row)
+        nc, fxg, fyg = projectile_forces(B, ip, Q, nq, box, law, dth, wh, F, pc, pc_row)
     partner_sums(n, mstart, sown, spx, spy, spt, fx, fy, tq)
-    over = sum_kick_drift(x, y, vx, vy, w, r, m, inv_m, inv_i, n,
-                          qidx, qfx, qfy, qtb, ip >= 0, width, walls, g,
-                          drag, k, gn, gs, mu, sym, kt, dth, wh, fx, fy, tq, h, dt, xref,
-                          yref, lim2)
+    over = sum_kick_drift(x, y, vx, vy, w, r, m, inv_m, inv_i, n, qidx, qfx, qfy, qtb, ip >= 0,
+                          box, law, dth, wh, fx, fy, tq, h, dt, xref, yref, lim2)
     return over, nc, fxg, fyg
 
 
 @njit(**JIT)
-def advance(x, y, vx, vy, w, fx, fy, tq, r, m, inv_m, inv_i, n, ip, L, Q, nq,
-            xref, yref, pref, width, walls, g, drag, k, gn, gs, mu, sym, kt, wh,
-            dt, skin, n_steps, step0, rec_every, rec, pc_on, pc, pc_n, stats):
+def advance(B, F, n, ip, L, Q, nq, refs, box, law, wh, dt, skin, n_steps, R, stats):
     """Advance ``n_steps`` steps of velocity Verlet from a synchronised state.
 
     On entry and exit, positions, velocities and forces belong to the same
     time. The end-of-step half kick and the next step's half kick are one
-    kick of ``dt``. Every ``rec_every`` global steps (``step0`` is the
-    global index of the first) the projectile is recorded into ``rec[row]``
-    as (x, y, vx, vy, grains' fx on it, grains' fy on it, number of
-    contacts), and, when ``pc_on``, its contacts into ``pc[row]`` (count in
-    ``pc_n[row]``).
+    kick of ``dt``. The recorder ``R = (step0, rec_every, rec, pc_on, pc,
+    pc_n)``: every ``rec_every`` global steps (``step0`` is the global index
+    of the first) the projectile is recorded into ``rec[row]`` as (x, y, vx,
+    vy, grains' fx on it, grains' fy on it, number of contacts), and, when
+    ``pc_on``, its contacts into ``pc[row]`` (count in ``pc_n[row]``).
 
     Lists are rebuilt when a grain has moved more than skin/2, the
     projectile's with every such rebuild and when the projectile has moved
@@ -643,32 +666,35 @@ def advance(x, y, vx, vy, w, fx, fy, tq, r, m, inv_m, inv_i, n, ip, L, Q, nq,
     reallocations]). Returns the (possibly new) list arrays ``L``, ``Q``
     and the projectile's neighbour count.
     """
+    x, y, vx, vy, w, _, _, inv_m, inv_i = B
+    fx, fy, tq = F
+    xref, yref, pref = refs
+    step0, rec_every, rec, pc_on, pc, pc_n = R
+    kt = law[5]
     nbody = n + (1 if ip >= 0 else 0)
     lim2 = (0.5 * skin) ** 2
     h = 0.5 * dt
     row = 0
-    over = kick_drift(x, y, vx, vy, w, fx, fy, tq, inv_m, inv_i, nbody, h, dt, xref, yref,
-                      n, lim2)
+    over = kick_drift(x, y, vx, vy, w, fx, fy, tq, inv_m, inv_i, nbody, h, dt, xref, yref, n,
+                      lim2)
     for s in range(n_steps):
         rebuilt = over > 0
         if rebuilt:
-            L = _rebuild(x, y, r, n, skin, L, xref, yref, stats, kt)
+            L = _rebuild(B, n, skin, L, refs, stats, kt)
         if ip >= 0:
             # with every grain rebuild too: the projectile's margin counts on no
             # grain having moved more than a skin since its list was built
             ddx = x[ip] - pref[0]
             ddy = y[ip] - pref[1]
             if rebuilt or ddx * ddx + ddy * ddy > lim2:
-                nq, Q = _rebuild_projectile(x, y, r, n, ip, skin, Q, nq, pref, stats, kt)
+                nq, Q = _rebuild_projectile(B, n, ip, skin, Q, nq, refs, stats, kt)
         last = s == n_steps - 1
         record = rec_every > 0 and (step0 + s + 1) % rec_every == 0
         pc_row = row if (record and pc_on) else -1
         kick_h = h if last else dt
         drift = 0.0 if last else dt
-        over, nc, fxg, fyg = step_forces(
-            x, y, vx, vy, w, r, m, inv_m, inv_i, n, ip, L, Q, nq, width, walls, g, drag,
-            k, gn, gs, mu, sym, kt, dt, wh, fx, fy, tq, kick_h, drift, xref, yref, lim2, pc,
-            pc_row)
+        over, nc, fxg, fyg = step_forces(B, n, ip, L, Q, nq, box, law, dt, wh, F, kick_h,
+                                         drift, refs, lim2, pc, pc_row)
         if ip >= 0:
             if record:
                 rec[row, 0] = x[ip]
@@ -710,8 +736,7 @@ def _store(out, c, a, b, f, x0, y0, dx, dy, overlap):
 
 
 @njit(**JIT)
-def contact_list(x, y, vx, vy, w, r, m, n, ip, pstart, pj, qj, nq, width, walls,
-                 k, gn, gs, mu, sym, kt, ph, qh, wh, out, fsum):
+def contact_list(B, n, ip, L, Q, nq, box, law, wh, out, fsum):
     """Every contact once: rows (i, j, fn, ft, cx, cy, overlap) into ``out``.
 
     ``j`` is a grain index, ``n`` for the projectile or a wall code. Adds
@@ -719,6 +744,11 @@ def contact_list(x, y, vx, vy, w, r, m, n, ip, pstart, pj, qj, nq, width, walls,
     number of contacts (more than ``out.shape[0]``: call again with more).
     Springs (``kt > 0``) are read, not advanced.
     """
+    x, y, vx, vy, w, r, m, _, _ = B
+    _, _, pstart, pj, _, _, _, _, _, _, ph, _ = L
+    qj, _, _, _, _, qh = Q
+    width, walls, _, _ = box
+    k, gn, gs, mu, sym, kt = law
     spring = kt > 0.0
     c = 0
     for i in range(n):
@@ -730,8 +760,7 @@ def contact_list(x, y, vx, vy, w, r, m, n, ip, pstart, pj, qj, nq, width, walls,
         for p in range(pstart[i], pstart[i + 1]):
             j = pj[p]
             xi_ = ph[p] if spring else 0.0
-            touching, f, dx, dy = _body_pair(i, j, x, y, vx, vy, w, r, m, k, gn, gs, mu, sym,
-                                             xi_, kt, 0.0)
+            touching, f, dx, dy = _body_pair(i, j, x, y, vx, vy, w, r, m, law, xi_, 0.0)
             if not touching:
                 continue
             _store(out, c, i, j, f, xi, yi, dx, dy, ri + r[j] - np.sqrt(dx * dx + dy * dy))
@@ -757,8 +786,7 @@ def contact_list(x, y, vx, vy, w, r, m, n, ip, pstart, pj, qj, nq, width, walls,
         for a in range(nq):
             j = qj[a]
             xi_ = qh[a] if spring else 0.0
-            touching, f, dx, dy = _body_pair(ip, j, x, y, vx, vy, w, r, m, k, gn, gs, mu, sym,
-                                             xi_, kt, 0.0)
+            touching, f, dx, dy = _body_pair(ip, j, x, y, vx, vy, w, r, m, law, xi_, 0.0)
             if not touching:
                 continue
             _store(out, c, j, ip, f, xp, yp, dx, dy, rp + r[j] - np.sqrt(dx * dx + dy * dy))

@@ -32,6 +32,9 @@ import math
 
 from numba.extending import register_jitable
 
+from granimpact import constants as C
+from granimpact import validation as V
+
 
 @register_jitable
 def normal_force(delta, vn, m_r, k, gamma_n, symmetric):
@@ -239,7 +242,24 @@ def binary_collision(v, m_r, k, gamma_n, symmetric=False):
     leaves at ``omega0 delta_max``. Symmetric damping gives the textbook
     ``e = exp(-gamma pi / (2 omega_d))``, ``t_c = pi / omega_d``.
     Independent of ``v``: the law is linear.
+
+    Examples
+    --------
+    The paper's small grain on a large one, with its law and damped in both
+    phases:
+
+    >>> m_r = C.M_SMALL_KG * C.M_LARGE_KG / (C.M_SMALL_KG + C.M_LARGE_KG)
+    >>> e, t_c = binary_collision(1.0, m_r, C.K_N_PER_M, C.GAMMA_N_PER_S)
+    >>> round(e, 3), round(t_c * 1e6)  # restitution, contact time in us
+    (0.544, 280)
+    >>> e, t_c = binary_collision(1.0, m_r, C.K_N_PER_M, C.GAMMA_N_PER_S, symmetric=True)
+    >>> round(e, 3), round(t_c * 1e6)
+    (0.16, 367)
     """
+    v = V.positive("v", v, "Give the normal approach speed in m/s.")
+    m_r = V.positive("m_r", m_r, "Give the reduced mass in kg.")
+    k = V.positive("k", k, f"The paper uses k = {C.K_N_PER_M:g} kg/s^2.")
+    gamma_n = V.positive("gamma_n", gamma_n, "Use 0 for no damping.", allow_zero=True)
     w0 = math.sqrt(k / m_r)
     g = gamma_n
     if symmetric:

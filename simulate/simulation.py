@@ -142,6 +142,8 @@ class Simulation:
         self._xref = np.empty(self.n_grains)
         self._yref = np.empty(self.n_grains)
         self._pref = np.empty(2)
+        self._refs = (self._xref, self._yref, self._pref)
+        self._F = (self.fx, self.fy, self.tq)
         ng = self.n_grains
         cap = 3 * ng + 8
         # grain lists: scratch, cnt, pstart, pj, mstart, mlist, pslot, the partner slots
@@ -172,30 +174,33 @@ class Simulation:
         """Time of the current state, s."""
         return self.t0_s + self.step * self.dt_s
 
-    def _params(self):
+    # the kernels' tuples (simulate._kernels): bodies, forces, list references,
+    # the box and the contact law
+    def _bodies(self):
+        return (self.x, self.y, self.vx, self.vy, self.omega, self.r, self.m, self.inv_m,
+                self.inv_i)
+
+    def _law(self):
         md = self.model
-        return (self.width_m, self.walls, self.g_m_s2, self.drag_per_s, md.k_N_per_m,
-                md.gamma_n_per_s, md.gamma_s_per_s, md.mu, md.symmetric, md.kt_N_per_m)
+        return (md.k_N_per_m, md.gamma_n_per_s, md.gamma_s_per_s, md.mu, md.symmetric,
+                md.kt_N_per_m)
+
+    def _box(self):
+        return (self.width_m, self.walls, self.g_m_s2, self.drag_per_s)
 
     def _rebuild(self):
-        n = self.n_grains
-        kt = self.model.kt_N_per_m
-        self._L = K._rebuild(self.x, self.y, self.r, n, self.skin_m, self._L, self._xref,
-                             self._yref, self.stats, kt)
+        n, kt, refs = self.n_grains, self.model.kt_N_per_m, self._refs
+        self._L = K._rebuild(self._bodies(), n, self.skin_m, self._L, refs, self.stats, kt)
         if self.ip >= 0:
-            self._nq, self._Q = K._rebuild_projectile(self.x, self.y, self.r, n, self.ip,
-                                                      self.skin_m, self._Q, self._nq,
-                                                      self._pref, self.stats, kt)
+            self._nq, self._Q = K._rebuild_projectile(self._bodies(), n, self.ip, self.skin_m,
+                                                      self._Q, self._nq, refs, self.stats, kt)
 
     def _forces(self):
         """Forces of the current state into fx, fy, tq (no motion, springs kept)."""
-        width, walls, g, drag, k, gn, gs, mu, sym, kt = self._params()
         pc = np.empty((1, 1, 7))
-        return K.step_forces(self.x, self.y, self.vx, self.vy, self.omega, self.r, self.m,
-                             self.inv_m, self.inv_i, self.n_grains, self.ip, self._L, self._Q,
-                             self._nq, width, walls, g, drag, k, gn, gs, mu, sym, kt, 0.0,
-                             self._wh, self.fx, self.fy, self.tq, 0.0, 0.0, self._xref,
-                             self._yref, 1.0, pc, -1)
+        return K.step_forces(self._bodies(), self.n_grains, self.ip, self._L, self._Q,
+                             self._nq, self._box(), self._law(), 0.0, self._wh, self._F,
+                             0.0, 0.0, self._refs, 1.0, pc, -1)
 
     # -------------------------------------------------------------- advancing
     def advance(self, n_steps: int, *, record_every: int = 0, record_contacts: bool = False,
@@ -239,17 +244,13 @@ class Simulation:
         pc_cap = self._max_projectile_contacts() if pc_on else 1
         pc = np.zeros((n_rec if pc_on else 1, pc_cap, 7))
         pc_n = np.zeros(n_rec, np.int64)
-        width, walls, g, drag, k, gn, gs, mu, sym, kt = self._params()
         if n_steps:
+            recorder = (s0 + offset, record_every, rec, pc_on, pc, pc_n)
             with _threads_for(self.n):
                 self._L, self._Q, self._nq = K.advance(
-                    self.x, self.y, self.vx, self.vy, self.omega, self.fx, self.fy, self.tq,
-                    self.r, self.m, self.inv_m, self.inv_i, self.n_grains, self.ip,
-                    self._L, self._Q, self._nq, self._xref, self._yref,
-                    self._pref, width, walls, g, drag, k, gn, gs, mu, sym, kt, self._wh,
-                    self.dt_s,
-                    self.skin_m, n_steps, s0 + offset, record_every, rec, pc_on, pc, pc_n,
-                    self.stats)
+                    self._bodies(), self._F, self.n_grains, self.ip, self._L, self._Q,
+                    self._nq, self._refs, self._box(), self._law(), self._wh, self.dt_s,
+                    self.skin_m, n_steps, recorder, self.stats)
             self.step += n_steps
         out = {"t_s": self.t0_s + steps * self.dt_s, "rec": rec[: len(steps)]}
         if pc_on:
@@ -278,15 +279,12 @@ class Simulation:
         fsum : ndarray, shape (n_grains,)
             Per grain, the sum of |normal force| of its contacts, N.
         """
-        width, walls, g, drag, k, gn, gs, mu, sym, kt = self._params()
         cap = 4 * self.n + 16
         while True:
             out = np.empty((cap, 7))
             fsum = np.zeros(self.n_grains)
-            c = K.contact_list(self.x, self.y, self.vx, self.vy, self.omega, self.r, self.m,
-                               self.n_grains, self.ip, self._L[2], self._L[3], self._Q[0],
-                               self._nq, width, walls, k, gn, gs, mu, sym, kt,
-                               self._L[10], self._Q[5], self._wh, out, fsum)
+            c = K.contact_list(self._bodies(), self.n_grains, self.ip, self._L, self._Q,
+                               self._nq, self._box(), self._law(), self._wh, out, fsum)
             if c <= cap:
                 return out[:c], fsum
             cap = c

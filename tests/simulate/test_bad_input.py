@@ -156,6 +156,7 @@ def test_engine_and_runs_reject_a_string_for_a_number(tmp_path):
     from simulate import (
         Simulation,
         bench,
+        binary_collision,
         check_bed,
         prepare_bed,
         prepare_preset_bed,
@@ -172,6 +173,10 @@ def test_engine_and_runs_reject_a_string_for_a_number(tmp_path):
     sim = Simulation(x, y, r, m, **kw)
     for name in _numeric(sim.advance, extra=("n_steps",), other=("record_contacts",)):
         _rejects(sim.advance, name, **{"n_steps": 1, name: "abc"})
+    for name in _numeric(binary_collision, extra=("v", "m_r", "k", "gamma_n"),
+                         other=("symmetric",)):
+        args = {"v": 1.0, "m_r": 3e-5, "k": 3.2e3, "gamma_n": 1e4}
+        _rejects(binary_collision, name, **{**args, name: "abc"})
     bed = Bed(x_m=x, y_m=y, r_m=r, m_kg=m, config=BedConfig(n_small=2, n_large=0, width_m=0.05))
     for name in _numeric(check_bed, other=("bed", "where")):
         _rejects(check_bed, name, bed, **{name: "abc"})
