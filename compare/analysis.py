@@ -538,11 +538,30 @@ def compare_runs(inputs, *, out, figures: bool = True, export=(), **options) -> 
     -------
     Comparison
 
-    Example
-    -------
-    >>> comp = compare_runs(["drop1.csv", "runs/v238"], out="cmp")      # doctest: +SKIP
-    >>> comp.alpha_by_source["simulation"]["alpha_s_per_cm"]            # doctest: +SKIP
-    0.0064
+    Examples
+    --------
+    Two tracked drops that slow at the paper's ``alpha v0 g`` and stop at
+    ``1/(alpha g)``, written as trajectory files and compared:
+
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> import numpy as np, pandas as pd
+    >>> from granimpact import constants as C
+    >>> from granimpact.formats import write_trajectory
+    >>> folder = Path(tempfile.mkdtemp())
+    >>> g, alpha = C.G_M_S2, C.ALPHA_S_PER_CM[0] * 100          # alpha in s/m
+    >>> t = np.arange(-0.01, 0.25, 1e-3)
+    >>> for v0 in (1.12, 2.38):
+    ...     tau = np.clip(t, 0, 1 / (alpha * g))
+    ...     y = np.where(t < 0, v0 * t + g * t**2 / 2, v0 * tau - alpha * v0 * g * tau**2 / 2)
+    ...     v = np.gradient(y, t)
+    ...     data = pd.DataFrame({"t_s": t, "y_m": y, "v_m_s": v, "a_m_s2": np.gradient(v, t)})
+    ...     _ = write_trajectory(folder / f"drop{v0 * 100:.0f}", data,
+    ...                          {"source": "tracking", "v0_m_s": v0})
+    >>> comp = compare_runs(sorted(folder.glob("*.csv")), out=folder / "cmp", figures=False)
+    >>> fit = comp.alpha_by_source["tracking"]
+    >>> round(fit["alpha_s_per_cm"], 4), len(comp.runs), comp.files
+    (0.0064, 2, ['runs.csv', 'summary.json'])
     """
     check_out_dir(out)  # before the work, not after
     from compare.export import FORMATS

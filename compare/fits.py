@@ -188,11 +188,19 @@ def fit_penetration(traj, *, regimes: Regimes | None = None, window_s=None,
     too large for tracking noise, and with so few blocks the subtracted
     mean makes it 0.5-0.7 of the truth under drag.
 
-    Example
-    -------
-    >>> pen = fit_penetration(traj)                    # doctest: +SKIP
-    >>> pen.decel_m_s2, pen.decel_err_m_s2, pen.flatness.stats["flat"]   # doctest: +SKIP
-    (14.9, 0.2, True)
+    Examples
+    --------
+    A projectile entering at 2.38 m/s that slows at the paper's alpha v0 g:
+
+    >>> import numpy as np, pandas as pd
+    >>> from granimpact import constants as C
+    >>> decel = C.ALPHA_S_PER_CM[0] * 100 * 2.38 * C.G_M_S2      # alpha in s/m
+    >>> t = np.arange(0, 0.2, 1e-3)
+    >>> traj = pd.DataFrame({"t_s": t, "y_m": 2.38 * t - decel * t**2 / 2,
+    ...                      "v_m_s": 2.38 - decel * t})
+    >>> pen = fit_penetration(traj, window_s=(C.IMPACT_END_S, C.COLLAPSE_S))
+    >>> round(decel, 3), round(float(pen.decel_m_s2), 3), pen.flatness.stats["flat"]
+    (14.943, 14.943, True)
     """
     n_blocks = V.whole("n_blocks", n_blocks, "8 is the default.", minimum=3)
     n_modes = V.whole("n_modes", n_modes, "4 (degrees 3-6) is the default.", minimum=1)
@@ -390,10 +398,11 @@ def fit_alpha(v0_m_s, decel_m_s2, decel_err_m_s2=None, *, g_m_s2: float = C.G_M_
     own errors give); without errors, the residual scatter sets it. The
     paper: ``alpha = 0.0064 +- 0.0001 s/cm``, ``1/(alpha g) ~ 0.15 s``.
 
-    Example
-    -------
-    >>> fit_alpha([1.12, 2.38], [7.0, 14.9], [0.2, 0.3])["alpha_s_per_cm"]   # doctest: +SKIP
-    0.0064
+    Examples
+    --------
+    >>> fit = fit_alpha([1.12, 2.38], [7.03, 14.94], [0.2, 0.3])
+    >>> round(fit["alpha_s_per_cm"], 4), round(fit["t_stop_s"], 3)
+    (0.0064, 0.159)
     """
     x = chk.floats("v0_m_s", v0_m_s, "Give the impact speeds in m/s.")
     y = chk.floats("decel_m_s2", decel_m_s2, "Give the decelerations in m/s^2.")

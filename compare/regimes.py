@@ -141,11 +141,18 @@ def find_regimes(traj, *, impact_end_s: float | None = C.IMPACT_END_S,
     (collapse, the projectile almost at rest). The breakpoints are where
     a(t) changes; they are found by grid search on at most 400 samples.
 
-    Example
-    -------
-    >>> reg = find_regimes(traj)                      # doctest: +SKIP
-    >>> reg.penetration_window_s, reg.detected_collapse_s   # doctest: +SKIP
-    ((0.02, 0.15), 0.157)
+    Examples
+    --------
+    A speed that falls steeply to 0.02 s, then slowly to 0.15 s, then stays:
+
+    >>> import numpy as np, pandas as pd
+    >>> t = np.arange(0, 0.25, 1e-4)
+    >>> v = np.interp(t, [0, 0.02, 0.15, 0.25], [2.38, 2.0, 0.05, 0.0])
+    >>> reg = find_regimes(pd.DataFrame({"t_s": t, "v_m_s": v}))
+    >>> reg.penetration_window_s, reg.method    # the fits use the paper's window
+    ((0.02, 0.15), 'paper')
+    >>> round(reg.detected_impact_end_s, 2), round(reg.detected_collapse_s, 2)
+    (0.02, 0.15)
     """
     impact_end_s = regime_time("impact_end_s", impact_end_s)
     collapse_s = regime_time("collapse_s", collapse_s)

@@ -402,11 +402,17 @@ def drag_spectrum(traj, *, window_s=(C.IMPACT_END_S, C.COLLAPSE_S),
         gain when ``quantity="a_from_y"``), ``whittle`` and ``binned``
         (:class:`FitResult`), ``window_s``, ``quantity``.
 
-    Example
-    -------
-    >>> out = drag_spectrum(run, window_s=(0.02, 0.15))        # doctest: +SKIP
-    >>> out["whittle"]["beta"], out["whittle"].stats["beta_lo"]  # doctest: +SKIP
-    (2.05, 1.86)
+    Examples
+    --------
+    Fluctuations with a known f^-2 spectrum as the acceleration, at 10 kHz:
+
+    >>> import numpy as np, pandas as pd
+    >>> t = np.arange(0, 0.2, 1e-4)
+    >>> a = power_law_noise(t.size, 1e4, 2.0, seed=1, corner_hz=5.0)
+    >>> out = drag_spectrum(pd.DataFrame({"t_s": t, "a_m_s2": a}), quantity="a")
+    >>> fit = out["whittle"]                       # over 0.02-0.15 s, 61 Hz to 1 kHz
+    >>> bool(fit.stats["beta_lo"] < 2.0 < fit.stats["beta_hi"]), round(fit["beta"], 1)
+    (True, 1.8)
     """
     # bad options are errors; a window the data cannot fill is a failed fit
     window_s = _series_options(window_s, quantity, rate_hz)[:2]

@@ -419,6 +419,12 @@ def prepare_preset_bed(preset="paper", *, seed: int = 0, out=None, cache: bool =
     Returns
     -------
     Bed
+
+    Examples
+    --------
+    >>> bed = prepare_preset_bed("tiny", progress=False)   # settled once, then cached
+    >>> bed.n, bed.config.n_large, bed.info["area_fraction_in_tolerance"]
+    (300, 48, True)
     """
     from simulate.config import Preset, get_preset
 

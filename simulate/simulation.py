@@ -88,6 +88,19 @@ class Simulation:
     -----
     Velocity Verlet: ``v += dt/2 F/m; x += dt v; F = F(x, v); v += dt/2 F/m``.
     The velocity-dependent forces see the half-step velocity, as in LAMMPS.
+
+    Examples
+    --------
+    A small grain dropped 1 mm onto the floor comes to rest on it, its
+    weight held by an overlap of m g / k:
+
+    >>> from granimpact import constants as C
+    >>> r, m = C.D_SMALL_M / 2, C.M_SMALL_KG
+    >>> sim = Simulation([0.01], [r + 1e-3], [r], [m], width_m=0.02)
+    >>> _ = sim.advance(60_000)                  # 60 ms at the paper's 1 us: a few bounces
+    >>> overlap_um = float(r - sim.y[0]) * 1e6
+    >>> round(overlap_um, 4), round(m * C.G_M_S2 / C.K_N_PER_M * 1e6, 4)
+    (0.1502, 0.1502)
     """
 
     def __init__(self, x, y, r, m, *, vx=None, vy=None, omega=None, width_m,
