@@ -102,14 +102,7 @@ def _each_source():
     for package in ("simulate", "compare"):
         for path in sorted((ROOT / package).rglob("*.py")):
             rel = path.relative_to(ROOT).as_posix()
-            marks = []
-            if rel == "compare/figures.py":
-                # compare/figures.py is being rewritten beside this change (9.81 at lines
-                # 182 and 215, 1.12 at 99, 2.38 at 209 and 265): strict, so that this
-                # fails once it is clean and the mark must go
-                marks = [pytest.mark.xfail(strict=True, reason="g, 1.12 and 2.38 m/s "
-                                           "retyped; granimpact.constants has them")]
-            yield pytest.param(path, id=rel, marks=marks)
+            yield pytest.param(path, id=rel)
 
 
 @pytest.mark.parametrize("path", _sources())
