@@ -230,13 +230,16 @@ def run_drop(v0_m_s: float, *, out=None, preset: str | Preset = "paper",
     m_min = min(pre.bed.m_small_kg if pre.bed.n_small else np.inf,
                 pre.bed.m_large_kg if pre.bed.n_large else np.inf)
     check_dt(dt_s, pre.model, m_min)
-    snapshot_times_s = _within(snapshot_times_s, C.SNAPSHOT_TIMES_S, duration_s,
-                               "snapshot time")
-    contact_windows_s = _within(contact_windows_s, (C.FORCE_WINDOW_S,), duration_s,
-                                "contact window")
+    snapshot_times_s, note_s = _within(snapshot_times_s, C.SNAPSHOT_TIMES_S, duration_s,
+                                       "snapshot time")
+    contact_windows_s, note_w = _within(contact_windows_s, (C.FORCE_WINDOW_S,), duration_s,
+                                        "contact window")
     drop = DropConfig(v0_m_s=v0_m_s, duration_s=duration_s, dt_s=dt_s,
                       record_interval_s=record_interval_s, snapshot_times_s=snapshot_times_s,
                       contact_windows_s=contact_windows_s, frame_interval_s=frame_interval_s)
+    for note in (note_s, note_w):  # only for a run that will be made
+        if note:
+            warnings.warn(note, Note, stacklevel=2)
     out = Path(out) if out is not None else None
     if out is not None and out.exists() and not out.is_dir():
         raise InputError(f"--out {out} is a file; give a folder for the run.")
@@ -334,27 +337,28 @@ def _duration(seconds: float) -> str:
 
 
 def _within(given, default, duration_s, what: str) -> tuple:
-    """``given``; if it is the default, without the times beyond ``duration_s``, with a note."""
+    """``(given, "")``; if it is the default, without the times beyond ``duration_s``, and
+    the note that says which were dropped."""
     try:
         if tuple(map(_tupled, given)) != tuple(map(_tupled, default)):
-            return given
+            return given, ""
     except TypeError:
-        return given  # not a sequence: DropConfig says what is wrong with it
+        return given, ""  # not a sequence: DropConfig says what is wrong with it
     try:
         duration = float(duration_s)
     except (TypeError, ValueError):
-        return tuple(given)  # DropConfig says what is wrong with it
+        return tuple(given), ""  # DropConfig says what is wrong with it
     if what == "contact window":  # a window must start within the run
         keep = tuple(v for v in default if v[0] < duration)
     else:
         keep = tuple(v for v in default if v <= duration)
     dropped = [v for v in default if v not in keep]
-    if dropped:
-        shown = ", ".join("-".join(f"{x:g}" for x in v) if isinstance(v, tuple) else f"{v:g}"
-                          for v in dropped)
-        warnings.warn(f"the default {what}(s) {shown} s lie beyond the {duration:g} s run and "
-                      "were dropped", Note, stacklevel=3)
-    return keep
+    if not dropped:
+        return keep, ""
+    shown = ", ".join("-".join(f"{x:g}" for x in v) if isinstance(v, tuple) else f"{v:g}"
+                      for v in dropped)
+    return keep, (f"the default {what}(s) {shown} s lie beyond the {duration:g} s run and "
+                  "were dropped")
 
 
 def _tupled(v):
