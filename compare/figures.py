@@ -137,12 +137,14 @@ def _force_series(ra):
 
 
 # --------------------------------------------------------------------------- Fig. 1
-def fig1_snapshot(comp, folder, *, times_s=C.SNAPSHOT_TIMES_S) -> Figure:
+def fig1_snapshot(comp, folder, *, times_s=C.FIG1_TIMES_S) -> Figure:
     """Fig. 1: the bed around the projectile at ``times_s``, grains shaded by ``fsum_N``.
 
-    The run nearest the paper's 1.12 m/s with snapshots is drawn. Each time
-    asked is shown by the snapshot the run took for it (within 2 ms, on the
-    simulation's clock or the common one); the panel says which.
+    The run nearest the paper's 1.12 m/s with snapshots is drawn, at the
+    paper's three times by default (one in each regime). Each time asked is
+    shown by the run's snapshot for it (within 2 ms, on the simulation's
+    clock or the common one) or, when it has none there, by its nearest
+    snapshot, and the panel says so.
     """
     runs = _sim_runs(comp, need="snapshots")
     if not runs:
@@ -152,12 +154,11 @@ def fig1_snapshot(comp, folder, *, times_s=C.SNAPSHOT_TIMES_S) -> Figure:
     picks = []
     for t in times_s:
         k = run.snapshot_index(t)
-        if k is not None and k not in (p[1] for p in picks):
+        if k is None:  # snap to the nearest recorded snapshot, on the run's own clock
+            own = np.array(run.snapshot_times_s) + run.t_shift_s
+            k = int(np.argmin(np.abs(own - t)))
+        if k not in (p[1] for p in picks):
             picks.append((t, k))
-    if not picks:
-        have = ", ".join(f"{t:.4g}" for t in run.snapshot_times_s)
-        return Figure("fig1", False, reason=f"run {ra.name} has no snapshot near "
-                      f"{', '.join(f'{t:g}' for t in times_s)} s (it has {have})")
     snaps = [(t, run.snapshots[k].t_s, run.snapshots[k].load()) for t, k in picks]
     ncol = 2 if len(snaps) == 4 else len(snaps)
     nrow = -(-len(snaps) // ncol)
@@ -191,8 +192,13 @@ def fig1_snapshot(comp, folder, *, times_s=C.SNAPSHOT_TIMES_S) -> Figure:
         bottom = max(top - 1.5 * half * 100, -0.5)  # no empty box below the floor
         ax.set_ylim(bottom, top)
         ax.set_aspect("equal")
-        shown = f"t = {asked:g} s" if abs(at - asked) < 1e-6 else (
-            f"t = {asked:g} s ({at:.4f} s from the surface crossing)")
+        own = at + run.t_shift_s  # the snapshot's time on the simulation's clock
+        if abs(own - asked) > 2e-3:
+            shown = f"asked {asked:g} s:\nnearest snapshot {own:.3g} s"
+        elif abs(at - asked) < 1e-6:
+            shown = f"t = {asked:g} s"
+        else:
+            shown = f"t = {asked:g} s ({at:.4f} s from the surface crossing)"
         ax.set_title(shown)
         ax.set_xticks([])
         ax.set_yticks([])
@@ -200,10 +206,11 @@ def fig1_snapshot(comp, folder, *, times_s=C.SNAPSHOT_TIMES_S) -> Figure:
                  label="sum of normal forces on a grain (mN)")
     fig.suptitle(f"{ra.label}")
     return _save(fig, Path(folder), "fig1",
-                 f"Fig. 1: snapshots of {ra.label} at the times asked of the simulation (its "
-                 "own clock, t = 0 at first contact; in brackets the time from the mean-surface "
-                 "crossing where the two differ), each grain shaded by the sum of the normal "
-                 "forces on it (force chains); the projectile in red.")
+                 f"Fig. 1: snapshots of {ra.label} at the paper's times (or the nearest the run "
+                 "took, as the panel says), on the simulation's own clock (t = 0 at first "
+                 "contact; in brackets the time from the mean-surface crossing where the two "
+                 "differ), each grain shaded by the sum of the normal forces on it (force "
+                 "chains); the projectile in red.")
 
 
 # --------------------------------------------------------------------------- Fig. 2

@@ -91,7 +91,13 @@ FORCE_WINDOW_S = (0.100, 0.108)
 """Window of the per-grain contact forces on the projectile, s (Fig. 4 caption)."""
 
 SNAPSHOT_TIMES_S = (0.02, 0.05, 0.12, 0.20)
-"""Times of P(F, t), s, at v0 = 1.12 m/s (Fig. 5 caption), also Fig. 1's snapshots."""
+"""Times of P(F, t), s, at v0 = 1.12 m/s (Fig. 5 caption)."""
+
+FIG1_TIMES_S = (0.016, 0.08, 0.15)
+"""Times of the snapshots of Fig. 1, s: one in each regime (Fig. 1's panels)."""
+
+RUN_SNAPSHOT_TIMES_S = tuple(sorted(set(SNAPSHOT_TIMES_S) | set(FIG1_TIMES_S)))
+"""The bed snapshots a simulation takes by default, s: those of Figs. 1 and 5."""
 
 FIG5_V0_M_S = 1.12
 """Impact speed of the force distributions, m/s (Fig. 5 caption: 112 cm/s)."""

@@ -25,7 +25,7 @@ SAMPLE_FPS = 1000.0
 
 def report(experiments, *, out, sim=(), simulate: bool = False, preset: str = "paper",
            seed: int = 0, duration_s: float = C.DURATION_S,
-           snapshot_times_s=C.SNAPSHOT_TIMES_S, progress: bool = True, **options) -> Path:
+           snapshot_times_s=C.RUN_SNAPSHOT_TIMES_S, progress: bool = True, **options) -> Path:
     """The ``granimpact report`` command: experiments against simulation and the paper.
 
     Parameters

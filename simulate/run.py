@@ -155,7 +155,7 @@ def _projectile_start(bed: Bed, preset: Preset, drop: DropConfig):
 
 def run_drop(v0_m_s: float, *, out=None, preset: str | Preset = "paper",
              duration_s: float = C.DURATION_S, dt_s: float = C.DT_S, seed: int = 0,
-             snapshot_times_s=C.SNAPSHOT_TIMES_S, contact_windows_s=(C.FORCE_WINDOW_S,),
+             snapshot_times_s=C.RUN_SNAPSHOT_TIMES_S, contact_windows_s=(C.FORCE_WINDOW_S,),
              record_interval_s: float = C.RECORD_INTERVAL_S,
              damping: str | None = None, tangential: str | None = None,
              bed: Bed | str | os.PathLike | None = None,
@@ -175,7 +175,8 @@ def run_drop(v0_m_s: float, *, out=None, preset: str | Preset = "paper",
     duration_s, dt_s, record_interval_s
         See :class:`DropConfig`.
     snapshot_times_s : sequence of float
-        Bed snapshot times after impact, s (default: the paper's 0.02, 0.05,
+        Bed snapshot times after impact, s (default: those of the paper's
+        figures, Fig. 1's 0.016, 0.08 and 0.15 s and Fig. 5's 0.02, 0.05,
         0.12 and 0.20 s). Default times beyond ``duration_s`` are dropped
         with a :class:`~granimpact.errors.Note`; times given beyond it are an
         error.
@@ -216,8 +217,8 @@ def run_drop(v0_m_s: float, *, out=None, preset: str | Preset = "paper",
     Examples
     --------
     >>> run = run_drop(2.0, preset="tiny", duration_s=0.03, progress=False)
-    >>> run.snapshot_times_s  # the paper's 0.05, 0.12 and 0.2 s lie beyond 0.03 s
-    (0.02,)
+    >>> run.snapshot_times_s  # the paper's 0.05 s and later lie beyond 0.03 s
+    (0.016, 0.02)
     """
     seed = V.whole("seed", seed, "Give the bed's placement seed, like 0.", minimum=0)
     pre = get_preset(preset) if isinstance(preset, str) else preset
@@ -230,7 +231,7 @@ def run_drop(v0_m_s: float, *, out=None, preset: str | Preset = "paper",
     m_min = min(pre.bed.m_small_kg if pre.bed.n_small else np.inf,
                 pre.bed.m_large_kg if pre.bed.n_large else np.inf)
     check_dt(dt_s, pre.model, m_min)
-    snapshot_times_s, note_s = _within(snapshot_times_s, C.SNAPSHOT_TIMES_S, duration_s,
+    snapshot_times_s, note_s = _within(snapshot_times_s, C.RUN_SNAPSHOT_TIMES_S, duration_s,
                                        "snapshot time")
     contact_windows_s, note_w = _within(contact_windows_s, (C.FORCE_WINDOW_S,), duration_s,
                                         "contact window")

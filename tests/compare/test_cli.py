@@ -12,6 +12,7 @@ import pytest
 import simulate
 from compare._synthetic import synthetic_trajectory, write_synthetic_run
 from granimpact import cli
+from granimpact import constants as C
 from granimpact.errors import InputError
 from granimpact.formats import read_run, read_trajectory, write_trajectory
 
@@ -149,7 +150,7 @@ def test_report_simulate_runs_a_matching_simulation(exp_trajs, tmp_path, main, m
                "--no-progress"])
     assert rc == 0
     assert calls == [{"v0_m_s": pytest.approx(1.12), "preset": "small", "duration_s": 0.22,
-                      "seed": 3, "snapshot_times_s": (0.02, 0.05, 0.12, 0.2)}]
+                      "seed": 3, "snapshot_times_s": C.RUN_SNAPSHOT_TIMES_S}]
     s = json.loads((out / "summary.json").read_text())
     sources = sorted(r["source"] for r in s["runs"])
     assert sources == ["simulation", "tracking"]
