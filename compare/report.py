@@ -20,6 +20,7 @@ import numpy as np
 
 from compare._runs import load_inputs
 from compare.analysis import PAPER, Comparison, analyse, write_outputs
+from granimpact import constants as C
 from granimpact.errors import InputError
 from granimpact.formats import atomic_path, check_out_dir, tool_version
 
@@ -115,6 +116,12 @@ def _mean_sd(vals):
     return float(v.mean()), float(v.std(ddof=1)) if len(v) > 1 else math.nan
 
 
+def _paper_pm(value_err) -> str:
+    """A paper's value with its error, as the paper prints it."""
+    v, e = value_err
+    return f"{v:g} &plusmn; {e:g}"
+
+
 def _headline(comp: Comparison) -> str:
     src = {"tracking": "experiment", "simulation": "simulation"}
     cols = [s for s in ("tracking", "simulation") if any(r.run.source == s for r in comp.runs)]
@@ -128,19 +135,20 @@ def _headline(comp: Comparison) -> str:
         return _pm(f.get("alpha_s_per_cm"), f.err("alpha_s_per_cm"), 3) if f else (
             f'<span class="fail">{_e(f.reason)}</span>' if f is not None else "-")
 
-    add("alpha (s/cm), a = alpha v0 g", alpha, "0.0064 &plusmn; 0.0001")
+    add("alpha (s/cm), a = alpha v0 g", alpha, _paper_pm(C.ALPHA_S_PER_CM))
 
     def tstop(s):
         f = comp.alpha_by_source.get(s)
         return _pm(f.get("t_stop_s"), f.err("t_stop_s"), 3) if f else "-"
 
-    add("1/(alpha g) (s)", tstop, "&asymp; 0.15, independent of v0")
+    add("1/(alpha g) (s)", tstop, f"&asymp; {C.STOPPING_TIME_S:g}, independent of v0")
 
     def measured(s):
         m, sd = _mean_sd([r.stopping.get("t_stop_s") for r in comp.runs if r.run.source == s])
         return _pm(m, sd, 3) + " (mean &plusmn; sd of runs)" if np.isfinite(m) else "-"
 
-    add("measured stopping time, v &lt; 0.05 v0 (s)", measured, "&asymp; 0.15")
+    add("measured stopping time, v &lt; 0.05 v0 (s)", measured,
+        f"&asymp; {C.STOPPING_TIME_S:g}")
 
     def det(key):
         def f(s):
@@ -148,8 +156,9 @@ def _headline(comp: Comparison) -> str:
             return _pm(m, sd, 3) if np.isfinite(m) else "-"
         return f
 
-    add("end of impact, detected (s)", det("detected_impact_end_s"), "&asymp; 0.02")
-    add("start of collapse, detected (s)", det("detected_collapse_s"), "&asymp; 0.15")
+    add("end of impact, detected (s)", det("detected_impact_end_s"), f"&asymp; {C.IMPACT_END_S:g}")
+    add("start of collapse, detected (s)", det("detected_collapse_s"),
+        f"&asymp; {C.COLLAPSE_S:g}")
 
     def beta(s):
         r = comp.run_nearest(PAPER["beta_v0_m_s"], s)
@@ -167,7 +176,8 @@ def _headline(comp: Comparison) -> str:
                 f"({_e(r.label)}, {_window(w)}){note}{own}")
 
     add("drag spectrum exponent beta, 95% interval", beta,
-        "2.1 &plusmn; 0.2 (v0 = 238 cm/s, 0.02&ndash;0.15 s)")
+        f"{_paper_pm(C.BETA)} (v0 = {C.BETA_V0_M_S * 100:g} cm/s, "
+        f"{C.IMPACT_END_S:g}&ndash;{C.COLLAPSE_S:g} s)")
 
     def force(s):
         r = comp.run_nearest(PAPER["beta_v0_m_s"], s)
@@ -178,8 +188,9 @@ def _headline(comp: Comparison) -> str:
             return f'<span class="fail">{_e(f.reason)}</span>'
         return f"{_pm(f['F_N'], f.err('F_N'))} ({_e(r.label)})"
 
-    add("mean force on the projectile, 0.100&ndash;0.108 s (N)", force,
-        "0.57 (v0 = 238 cm/s)")
+    add(f"mean force on the projectile, {C.FORCE_WINDOW_S[0]:.3f}&ndash;"
+        f"{C.FORCE_WINDOW_S[1]:.3f} s (N)", force,
+        f"{C.MEAN_FORCE_N:g} (v0 = {C.BETA_V0_M_S * 100:g} cm/s)")
     fa = comp.forces
 
     def fstar(s):
@@ -194,7 +205,7 @@ def _headline(comp: Comparison) -> str:
                                        if f else f'<span class="fail">{_e(f.reason)}</span>'))
         return "; ".join(out)
 
-    add("F* against v0, slope (mN s/cm)", fstar, "0.047 &plusmn; 0.004")
+    add("F* against v0, slope (mN s/cm)", fstar, _paper_pm(C.FSTAR_SLOPE_MN_S_PER_CM))
 
     def same(s):
         if s != "simulation" or not fa:
