@@ -124,6 +124,8 @@ def _register_simulate(sub) -> None:
                 "--seed", "--snapshots", "--contact-windows", "--record-interval",
                 "--damping", "--tangential", "--bed", "--frames", "--no-progress", "--json",
                 required=("--out",), helps={"--out": "run folder to write"})
+    add_options(p, simulate.run_drop, *_CONTACT, group="contact parameters (default: the "
+                "preset's, the paper's for every preset)")
     p.set_defaults(func=_simulate)
 
     p = _verb(sub, "footage", help="film a simulated run as a high-speed camera would",
@@ -147,6 +149,9 @@ def _register_simulate(sub) -> None:
     add_options(p, simulate.bench, "--steps", "--preset", "--threads", "--grains", "--v0",
                 "--json")
     p.set_defaults(func=_bench)
+
+
+_CONTACT = ("--k", "--gamma-n", "--gamma-s", "--mu")
 
 
 # ------------------------------------------------------------------ compare, report
@@ -247,6 +252,46 @@ def _register_demo(sub) -> None:
     p.set_defaults(func=_demo)
 
 
+# ------------------------------------------------------------------ sweep, reproduce
+def _sweep_line(m: dict, out) -> str:
+    c = m["counts"]
+    walls = [e["wall_s"] for e in m["runs"] if e["state"] == "finished" and e["wall_s"]]
+    mean = f", {sum(walls) / len(walls):.0f} s per run" if walls else ""
+    failed = f", {c['failed']} failed (errors in {out}/sweep.json)" if c["failed"] else ""
+    return (f"wrote {out}/sweep.json: {c['finished']} of {len(m['runs'])} run(s) finished"
+            f"{failed}{mean}; runs in {out}/runs/")
+
+
+def _sweep(args) -> int:
+    from granimpact import sweep
+
+    m = sweep.sweep(**keywords(args))
+    _done(args, _sweep_line(m, args.out), {"out": args.out, **m["counts"],
+                                          "runs": [{k: e[k] for k in ("key", "v0_m_s", "seed",
+                                                                        "state", "wall_s")}
+                                                   for e in m["runs"]]})
+    return 1 if m["counts"]["failed"] else 0
+
+
+def _register_sweep(sub) -> None:
+    from granimpact import sweep
+
+    p = _verb(sub, "sweep", help="run an ensemble: every (v0, seed) an independent drop",
+              description="Run every impact speed on --runs beds (seeds --seed, --seed + 1, "
+                          "...), each run in its own folder OUT/runs/<v0>-<seed>-<key> keyed "
+                          "by everything that determines it, with the manifest "
+                          "OUT/sweep.json. Locally on this machine's cores, or on a Dask "
+                          "cluster (--scheduler). Killed and started again, it keeps and "
+                          "skips its finished runs.")
+    add_options(p, sweep.sweep, "--v0", "--runs", "--out", "--profile", "--preset",
+                "--duration", "--dt", "--seed", "--snapshots", "--force-new", "--no-progress",
+                "--json", required=("--out",), lists=("--v0",))
+    add_options(p, sweep.sweep, *_CONTACT, group="contact parameters (default: the preset's)")
+    add_options(p, sweep.sweep, "--scheduler", "--workers", "--threads", group="where it runs")
+    p.set_defaults(func=_sweep)
+
+
 REGISTER = (_register_simulate, _register_track, _register_compare, _register_plot,
+            _register_sweep,
             _register_demo)
 """Each adds its verbs to the subparsers, in help order."""

@@ -173,7 +173,8 @@ VOCABULARY: dict[str, Option] = _opts(
     Option("--frames", "frame_interval_s", "keep every grain's position at this interval, s, "
            "for `granimpact footage` (0: none)", float, metavar="S"),
     Option("--steps", "steps", "time steps to time", int, metavar="N"),
-    Option("--threads", "threads", "numba threads (default: all cores)", int, metavar="N"),
+    Option("--threads", "threads", "numba threads (default: all cores; a sweep's: the cores "
+           "over --workers)", int, metavar="N"),
     Option("--grains", "grains", "resize the bed to about this many grains (tiled or cut)",
            int, metavar="N"),
     # ----------------------------------------------------------- footage
@@ -195,7 +196,8 @@ VOCABULARY: dict[str, Option] = _opts(
            "(odd; default about 10 ms)", int, metavar="N"),
     Option("--overlay", "overlay", "also write <stem>_overlay.avi with the detection drawn",
            None, switch=True),
-    Option("--workers", "workers", "videos tracked in parallel", int, metavar="N"),
+    Option("--workers", "workers", "videos tracked, or runs simulated, in parallel (a "
+           "sweep's default: one per core, docs/benchmarks.md)", int, metavar="N"),
     # ----------------------------------------------------------- analysis
     Option("--impact-end", "impact_end_s", "end of the impact regime, s, or 'data' to "
            "detect it", _time_or_data, metavar="S|data"),
@@ -225,6 +227,28 @@ VOCABULARY: dict[str, Option] = _opts(
     Option("--sim", "sim", "simulation run folders to overlay", str, metavar="RUN"),
     Option("--simulate", "simulate", "run a matching simulation at each experiment's "
            "measured v0 first", None, switch=True),
+    # ----------------------------------------------------------- contact parameters
+    Option("--k", "k_N_per_m", "normal spring constant k, kg/s^2 (the paper's 3.2e3); "
+           "default the preset's", float, metavar="KG_S2"),
+    Option("--gamma-n", "gamma_n_per_s", "normal viscoelastic constant gamma_n, 1/s (the "
+           "paper's 1e4); default the preset's", float, metavar="PER_S"),
+    Option("--gamma-s", "gamma_s_per_s", "tangential viscous constant gamma_s, 1/s (the "
+           "paper's 8e3); default the preset's", float, metavar="PER_S"),
+    Option("--mu", "mu", "friction coefficient mu (the paper's 0.28); default the preset's",
+           float, metavar="MU"),
+    # ----------------------------------------------------------- sweeps
+    Option("--runs", "runs", "runs per impact speed, each on its own bed (seeds --seed, "
+           "--seed + 1, ...)", str, metavar="N"),
+    Option("--profile", "profile", "a named sweep: quick (about 20 minutes on 2 cores) or "
+           "paper (the paper's 50-run ensembles at 1 us, for a cluster); it sets the "
+           "defaults of --v0, --runs, --preset, --duration and --dt", str,
+           choices=("quick", "paper")),
+    Option("--scheduler", "scheduler", "address of a running Dask scheduler, tcp://HOST:PORT "
+           "(default: a local cluster on this machine's cores)", str, metavar="ADDRESS"),
+    Option("--force-new", "force_new", "start afresh in a sweep folder made with other "
+           "settings (its runs are removed) instead of refusing", None, switch=True),
+    Option("--run", "run", "make the profile's sweep first, in OUT/sweep (resumed if there)",
+           None, switch=True),
 )
 
 
@@ -263,7 +287,12 @@ class Parser(argparse.ArgumentParser):
                         prog = a.choices[verb].prog
             for w in words:
                 if w.startswith("-"):
-                    near = difflib.get_close_matches(w.split("=")[0], flags, n=1, cutoff=0.6)
+                    typed = w.split("=")[0]
+                    # an abbreviation hints the flag it abbreviates (--dur: --duration,
+                    # not the as-near --mu)
+                    prefixed = [f for f in flags if f.startswith(typed)]
+                    near = difflib.get_close_matches(typed, prefixed, n=1, cutoff=0.0) or (
+                        difflib.get_close_matches(typed, flags, n=1, cutoff=0.6))
                     if near:
                         hint = f"; did you mean {near[0]}?"
                         break
@@ -299,8 +328,8 @@ def defaults_of(target) -> dict[str, Any]:
 
 
 def add_options(parser: argparse.ArgumentParser, target, *flags: str, group: str | None = None,
-                nargs: dict | None = None, required: tuple = (), helps: dict | None = None
-                ) -> None:
+                nargs: dict | None = None, required: tuple = (), helps: dict | None = None,
+                lists: tuple = ()) -> None:
     """Add the options ``flags`` of :data:`VOCABULARY` to ``parser``, defaults from ``target``.
 
     Parameters
@@ -322,6 +351,10 @@ def add_options(parser: argparse.ArgumentParser, target, *flags: str, group: str
     helps : dict, optional
         Flag -> what it is for this verb, instead of the vocabulary's general
         help (``--out``: "run folder to write"); the spelling and keyword stay.
+    lists : tuple of str
+        Flags that take a comma-separated list for this verb (``sweep --v0
+        1.12,2.38``): their text is passed on whole, for the function to
+        read and check.
     """
     defaults = defaults_of(target)
     where = parser.add_argument_group(group) if group else parser
@@ -342,7 +375,9 @@ def add_options(parser: argparse.ArgumentParser, target, *flags: str, group: str
             kw["help"] = opt.help
             kw["default"] = argparse.SUPPRESS
         else:
-            kw.update(type=opt.parse, metavar=opt.metavar, choices=opt.choices)
+            kw.update(type=str if flag in lists else opt.parse,
+                      metavar=f"{opt.metavar},..." if flag in lists else opt.metavar,
+                      choices=opt.choices)
             if nargs and flag in nargs:
                 kw["nargs"] = nargs[flag]
             if default is REQUIRED or flag in required:
@@ -351,7 +386,8 @@ def add_options(parser: argparse.ArgumentParser, target, *flags: str, group: str
             else:
                 shown = "" if default is None and "default" in opt.help else (
                     f" (default: {opt.shown(default)})")
-                kw["help"] = opt.help + shown
+                kw["help"] = opt.help + ("; a comma-separated list" if flag in lists
+                                         else "") + shown
                 kw["default"] = argparse.SUPPRESS
         where.add_argument(flag, **kw)
         registered.append(opt)

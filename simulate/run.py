@@ -23,6 +23,7 @@ from granimpact import constants as C
 from granimpact import validation as V
 from granimpact.errors import InputError, Note
 from granimpact.formats import Run, Trajectory, memory_run, write_run
+from granimpact.validation import positive
 from simulate.bed import Bed, check_bed, prepare_bed
 from simulate.config import Preset, _check, get_preset
 from simulate.simulation import CONTACT_COLUMNS, PARALLEL_MIN_BODIES, Simulation, check_dt
@@ -158,6 +159,8 @@ def run_drop(v0_m_s: float, *, out=None, preset: str | Preset = "paper",
              snapshot_times_s=C.RUN_SNAPSHOT_TIMES_S, contact_windows_s=(C.FORCE_WINDOW_S,),
              record_interval_s: float = C.RECORD_INTERVAL_S,
              damping: str | None = None, tangential: str | None = None,
+             k_N_per_m: float | None = None, gamma_n_per_s: float | None = None,
+             gamma_s_per_s: float | None = None, mu: float | None = None,
              bed: Bed | str | os.PathLike | None = None,
              frame_interval_s: float = 0.0, progress: bool = True, cache: bool = True) -> Run:
     """Drop the projectile into a prepared bed and record the run.
@@ -192,6 +195,13 @@ def run_drop(v0_m_s: float, *, out=None, preset: str | Preset = "paper",
         Override the preset's tangential law for the run: ``"spring"`` is
         the Cundall-Strack form the paper reports "not significantly
         different" (the bed is the same either way).
+    k_N_per_m, gamma_n_per_s, gamma_s_per_s, mu : float, optional
+        Override the preset's contact parameters for the drop (the fields of
+        :class:`ContactModel`: k in kg/s^2, gamma_n and gamma_s in 1/s, mu),
+        as a calibration varies them. The bed is still the preset's,
+        prepared with the preset's law, so runs that differ only in these
+        share their beds; the values used are recorded in the run's JSON
+        (``config.model``, and ``contact_overrides`` for those given).
     bed : Bed or path, optional
         A prepared bed to use instead of preparing (or loading from the
         cache) the preset's.
@@ -228,6 +238,16 @@ def run_drop(v0_m_s: float, *, out=None, preset: str | Preset = "paper",
         pre = replace(pre, model=replace(pre.model, damping=damping))
     if tangential is not None:
         pre = replace(pre, model=replace(pre.model, tangential=tangential))
+    bed_model = pre.model  # the bed is prepared with the preset's law, whatever the drop's
+    overrides = {name: positive(name, value, fix, allow_zero=name != "k_N_per_m")
+                 for name, value, fix in (
+                     ("k_N_per_m", k_N_per_m, "The paper's k is 3.2e3 kg/s^2."),
+                     ("gamma_n_per_s", gamma_n_per_s, "The paper's gamma_n is 1e4 1/s."),
+                     ("gamma_s_per_s", gamma_s_per_s, "The paper's gamma_s is 8e3 1/s."),
+                     ("mu", mu, "The paper's mu is 0.28."))
+                 if value is not None}
+    if overrides:
+        pre = replace(pre, model=replace(pre.model, **overrides))
     m_min = min(pre.bed.m_small_kg if pre.bed.n_small else np.inf,
                 pre.bed.m_large_kg if pre.bed.n_large else np.inf)
     check_dt(dt_s, pre.model, m_min)
@@ -246,7 +266,7 @@ def run_drop(v0_m_s: float, *, out=None, preset: str | Preset = "paper",
         raise InputError(f"--out {out} is a file; give a folder for the run.")
 
     if bed is None:
-        bed = prepare_bed(pre.bed, model=pre.model, settle_cfg=pre.settle, seed=seed,
+        bed = prepare_bed(pre.bed, model=bed_model, settle_cfg=pre.settle, seed=seed,
                           cache=cache, progress=progress)
     elif not isinstance(bed, Bed):
         bed = Bed.load(bed)
@@ -288,6 +308,7 @@ def run_drop(v0_m_s: float, *, out=None, preset: str | Preset = "paper",
         "t_impact": "t = 0 at the projectile's first contact with a grain; released "
                     f"{n_lead * drop.dt_s:g} s before at {v_release:.6g} m/s",
         "seed": seed,
+        "contact_overrides": overrides,
         "config": {"preset": pre.name, "model": asdict(pre.model), "bed": asdict(bed.config),
                    "projectile": asdict(proj), "settle": asdict(pre.settle),
                    "run": {**asdict(drop), "contact_windows_s": list(drop.contact_windows_s)}},

@@ -11,6 +11,9 @@ only). Each format has one reader and one writer, here:
 - the **simulation run folder**: :class:`Run` (also a run held in memory),
   :class:`Snapshot`, :func:`read_run`, :func:`write_run`,
   :func:`read_snapshot`, :func:`read_projectile_contacts`, :func:`read_frames`;
+- the **sweep folder** (a manifest and keyed run folders): :func:`read_sweep`,
+  :func:`write_sweep`, :func:`sweep_runs`, :func:`run_folder_name`,
+  :func:`finished_key`;
 - **JSON and atomic writes**: :func:`write_json` (strict JSON through
   :func:`to_jsonable`), :func:`atomic_path`, :func:`atomic_dir`, and
   :func:`check_out_dir`, which refuses an output folder that cannot be one.
@@ -42,6 +45,17 @@ from granimpact.formats._run import (
     read_snapshot,
     write_run,
 )
+from granimpact.formats._sweep import (
+    EVENTS_FILE,
+    RUN_STATES,
+    RUNS_DIR,
+    SWEEP_FILE,
+    finished_key,
+    read_sweep,
+    run_folder_name,
+    sweep_runs,
+    write_sweep,
+)
 from granimpact.formats._trajectory import (
     OPTIONAL,
     REQUIRED,
@@ -59,7 +73,9 @@ from granimpact.formats._trajectory import (
 )
 
 __all__ = [
-    "CONTACTS_FILE", "CONTACT_COLUMNS", "FRAMES_FILE", "FRAME_KEYS", "OPTIONAL", "REQUIRED",
+    "CONTACTS_FILE", "CONTACT_COLUMNS", "EVENTS_FILE", "RUNS_DIR", "RUN_STATES", "SWEEP_FILE",
+    "FRAMES_FILE", "FRAME_KEYS", "OPTIONAL", "REQUIRED", "finished_key", "read_sweep",
+    "run_folder_name", "sweep_runs", "write_sweep",
     "Run", "SCHEMA_VERSION", "SNAPSHOT_DIR", "SNAPSHOT_KEYS", "SOURCES", "Snapshot",
     "Trajectory", "UNITS", "as_table", "atomic_dir", "atomic_path", "bare_run",
     "check_out_dir", "memory_run",
