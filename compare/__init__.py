@@ -38,6 +38,9 @@ _EXPORTS = {
     "analyse": "compare.analysis", "compare_runs": "compare.analysis",
     "Comparison": "compare.analysis", "write_report": "compare.report",
     "draw_all": "compare.figures", "plot_trajectories": "compare.plots",
+    # a whole sweep
+    "analyse_sweep": "compare.ensemble", "Ensemble": "compare.ensemble",
+    "write_ensemble_report": "compare.ensemble_report",
 }
 
 __all__ = sorted(_EXPORTS)

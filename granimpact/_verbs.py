@@ -273,6 +273,15 @@ def _sweep(args) -> int:
     return 1 if m["counts"]["failed"] else 0
 
 
+def _reproduce(args) -> int:
+    from granimpact import sweep
+
+    kw = keywords(args)
+    page = sweep.reproduce(args.sweep_dir, **kw)
+    return _done(args, f"wrote {page} (open it in a browser), with ensemble.json and "
+                       "runs.csv beside it", {"out": str(page)})
+
+
 def _register_sweep(sub) -> None:
     from granimpact import sweep
 
@@ -289,6 +298,18 @@ def _register_sweep(sub) -> None:
     add_options(p, sweep.sweep, *_CONTACT, group="contact parameters (default: the preset's)")
     add_options(p, sweep.sweep, "--scheduler", "--workers", "--threads", group="where it runs")
     p.set_defaults(func=_sweep)
+
+    p = _verb(sub, "reproduce", help="the paper's table from a sweep: alpha, stopping time, "
+                                     "beta, mean force, P(F), F*",
+              description="Analyse every run of a sweep and write OUT/index.html: the "
+                          "paper's table beside the sweep's numbers, each with its "
+                          "uncertainty and number of runs, and every run's alpha. With --run, "
+                          "make the profile's sweep first (in OUT/sweep).")
+    p.add_argument("sweep_dir", nargs="?", metavar="SWEEP_DIR",
+                   help="a sweep folder (granimpact sweep --out); not with --run")
+    add_options(p, sweep.reproduce, "--out", "--run", "--profile", "--scheduler", "--workers",
+                "--threads", "--no-progress", "--json", required=("--out",))
+    p.set_defaults(func=_reproduce)
 
 
 REGISTER = (_register_simulate, _register_track, _register_compare, _register_plot,

@@ -20,8 +20,8 @@ allowed failures); a run that still fails is recorded as failed, with its
 error, and the others go on. Killed and started again, a sweep keeps and skips
 its finished runs (a folder under its final name is always a whole run).
 
-:func:`sweep` is ``granimpact sweep``; :data:`PROFILES` are the ``quick`` and
-``paper`` sweeps.
+:func:`sweep` is ``granimpact sweep``, :func:`reproduce` is ``granimpact
+reproduce``; :data:`PROFILES` are the ``quick`` and ``paper`` sweeps.
 """
 
 from __future__ import annotations
@@ -782,3 +782,42 @@ def _short(v) -> str:
     if isinstance(v, list):
         return ",".join(_short(x) for x in v) or "none"
     return str(v)
+
+
+def reproduce(sweep_dir=None, *, out, run: bool = False, profile: str = "quick",
+              scheduler: str | None = None, workers: int | None = None,
+              threads: int | None = None, progress: bool = True) -> Path:
+    """The ``granimpact reproduce`` command: a sweep's table against the paper's.
+
+    Parameters
+    ----------
+    sweep_dir : path, optional
+        A sweep folder (``granimpact sweep``). Not needed with ``run``.
+    out : path
+        Output folder: ``index.html`` (the paper's table beside the sweep's,
+        every run's alpha), ``ensemble.json``, ``runs.csv``, ``figures/``; with
+        ``run``, also the sweep itself in ``OUT/sweep/``.
+    run : bool
+        Make the sweep of ``profile`` first (resuming one there).
+    profile, scheduler, workers, threads, progress
+        As :func:`sweep`.
+
+    Returns
+    -------
+    Path
+        ``OUT/index.html``.
+    """
+    import compare
+
+    out = check_out_dir(out)
+    if run:
+        if sweep_dir is not None:
+            raise InputError(f"reproduce --run makes its own sweep in {out}/sweep; drop "
+                             f"{sweep_dir} or drop --run to report on it.")
+        sweep_dir = out / "sweep"
+        sweep(out=sweep_dir, profile=profile, scheduler=scheduler, workers=workers,
+              threads=threads, progress=progress)
+    elif sweep_dir is None:
+        raise InputError("reproduce needs a sweep folder (granimpact reproduce SWEEP_DIR "
+                         "--out DIR), or --run to make one first.")
+    return compare.write_ensemble_report(sweep_dir, out=out, progress=progress)
