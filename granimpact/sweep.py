@@ -426,7 +426,7 @@ def _client(scheduler: str | None, n_runs: int, workers, threads):
         return
     w, t = local_layout(n_runs, workers=workers, threads=threads)
     cluster = LocalCluster(n_workers=w, threads_per_worker=1, processes=True,
-                           dashboard_address=None, memory_limit=0,
+                           dashboard_address=":0", memory_limit=0,
                            silence_logs=logging.ERROR)
     client = Client(cluster)
     try:
