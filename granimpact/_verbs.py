@@ -295,7 +295,8 @@ def _register_sweep(sub) -> None:
     add_options(p, sweep.sweep, "--v0", "--runs", "--out", "--profile", "--preset",
                 "--duration", "--dt", "--seed", "--snapshots", "--force-new", "--no-progress",
                 "--json", required=("--out",), lists=("--v0",))
-    add_options(p, sweep.sweep, *_CONTACT, group="contact parameters (default: the preset's)")
+    add_options(p, sweep.sweep, *_CONTACT, "--damping", "--tangential",
+                group="contact law (default: the preset's)")
     add_options(p, sweep.sweep, "--scheduler", "--workers", "--threads", group="where it runs")
     p.set_defaults(func=_sweep)
 

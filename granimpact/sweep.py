@@ -112,10 +112,10 @@ class Profile:
 
 PROFILES: dict[str, Profile] = {
     "quick": Profile(
-        name="quick", v0_m_s=C.PAPER_VELOCITIES_M_S, runs=2, preset="paper",
+        name="quick", v0_m_s=C.PAPER_VELOCITIES_M_S, runs=4, preset="paper",
         duration_s=C.DURATION_S, dt_s=5e-6,
         description=(
-            "About 20 minutes on 2 cores: the paper's bed and five speeds, 2 runs each, "
+            "About 20 minutes on 2 cores: the paper's bed and five speeds, 4 runs each, "
             "at a 5 us step (docs/reproduction.md: the time-step study)."),
     ),
     "paper": Profile(
@@ -222,18 +222,55 @@ def _physics_hash() -> str:
     return h.hexdigest()[:16]
 
 
-def run_config(v0_m_s: float, seed: int, *, preset: str = "paper",
+def preset_of(spec):
+    """A :class:`simulate.Preset` from its name, itself, or its dict (``Preset.to_dict()``)."""
+    import simulate
+
+    if isinstance(spec, simulate.Preset):
+        return spec
+    if isinstance(spec, dict):
+        try:
+            return simulate.Preset(
+                name=spec["name"], model=simulate.ContactModel(**spec["model"]),
+                bed=simulate.BedConfig(**spec["bed"]),
+                projectile=simulate.ProjectileConfig(**spec["projectile"]),
+                settle=simulate.SettleConfig(**spec["settle"]),
+                description=spec.get("description", ""))
+        except (KeyError, TypeError) as exc:
+            raise InputError(f"a preset given as a dict needs name, model, bed, projectile "
+                             f"and settle as simulate.Preset.to_dict() writes them ({exc}).") \
+                from None
+    return simulate.get_preset(spec)
+
+
+def _preset_spec(pre):
+    """A registered preset by its name; any other by its full dict (a task carries it)."""
+    import simulate
+
+    return pre.name if simulate.PRESETS.get(pre.name) == pre else pre.to_dict()
+
+
+def _bed_spec(config: dict):
+    """What decides a run's bed: its preset, its seed, and a damping override."""
+    return (json.dumps(config["preset"], sort_keys=True), config["seed"],
+            config.get("damping"))
+
+
+def run_config(v0_m_s: float, seed: int, *, preset="paper",
                duration_s: float = C.DURATION_S, dt_s: float = C.DT_S,
                record_interval_s: float = C.RECORD_INTERVAL_S,
                snapshot_times_s=C.SNAPSHOT_TIMES_S, contact_windows_s=(C.FORCE_WINDOW_S,),
                k_N_per_m: float | None = None, gamma_n_per_s: float | None = None,
-               gamma_s_per_s: float | None = None, mu: float | None = None) -> dict:
+               gamma_s_per_s: float | None = None, mu: float | None = None,
+               damping: str | None = None, tangential: str | None = None) -> dict:
     """One run of a sweep as a plain dict: what a task carries to a worker.
 
-    The keywords are :func:`simulate.run_drop`'s; snapshot times and contact
-    windows beyond ``duration_s`` are left out. The configuration is checked
-    here (it builds the run's :class:`simulate.DropConfig` and contact model),
-    so a bad value is reported before anything is submitted.
+    The keywords are :func:`simulate.run_drop`'s; ``preset`` is a name, a
+    :class:`simulate.Preset` or its dict (a lab's own bed travels whole in the
+    configuration). Snapshot times and contact windows beyond ``duration_s``
+    are left out. The configuration is checked here (it builds the run's
+    :class:`simulate.DropConfig` and contact model), so a bad value is
+    reported before anything is submitted.
 
     Raises
     ------
@@ -243,11 +280,13 @@ def run_config(v0_m_s: float, seed: int, *, preset: str = "paper",
     import simulate
     from simulate.simulation import check_dt
 
-    pre = simulate.get_preset(preset)
+    pre = preset_of(preset)
     contact = {"k_N_per_m": k_N_per_m, "gamma_n_per_s": gamma_n_per_s,
                "gamma_s_per_s": gamma_s_per_s, "mu": mu}
+    laws = {k: v for k, v in (("damping", damping), ("tangential", tangential))
+            if v is not None}
     given = {k: v for k, v in contact.items() if v is not None}
-    model = dataclasses.replace(pre.model, **given)
+    model = dataclasses.replace(pre.model, **given, **laws)
     duration = float(duration_s)
     snaps = tuple(float(t) for t in snapshot_times_s if float(t) <= duration)
     wins = tuple((float(a), float(b)) for a, b in contact_windows_s if float(a) < duration)
@@ -259,20 +298,21 @@ def run_config(v0_m_s: float, seed: int, *, preset: str = "paper",
     check_dt(drop.dt_s, model, m_min)
     return {
         "v0_m_s": float(drop.v0_m_s), "seed": whole("seed", seed, minimum=0),
-        "preset": pre.name, "duration_s": float(drop.duration_s), "dt_s": float(drop.dt_s),
+        "preset": _preset_spec(pre), "duration_s": float(drop.duration_s),
+        "dt_s": float(drop.dt_s),
         "record_interval_s": float(drop.record_interval_s),
         "snapshot_times_s": list(drop.snapshot_times_s),
         "contact_windows_s": [list(w) for w in drop.contact_windows_s],
         **{k: (None if v is None else float(getattr(model, k))) for k, v in contact.items()},
+        **laws,  # only when given: the keys of runs with the preset's laws stay as they were
     }
 
 
 def run_key(config: dict) -> str:
     """A hash of everything that determines a run: its configuration, the preset's
     parameters (model, bed, projectile, settling) and the simulation code."""
-    import simulate
 
-    pre = simulate.get_preset(config["preset"])
+    pre = preset_of(config["preset"])
     blob = json.dumps({"run": config, "preset": pre.to_dict(), "code": _physics_hash()},
                       sort_keys=True, default=str)
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
@@ -308,14 +348,18 @@ def _set_threads(threads: int) -> int:
     return n
 
 
-def bed_task(preset: str, seed: int, threads: int = 1) -> dict:
+def bed_task(preset, seed: int, threads: int = 1, damping: str | None = None) -> dict:
     """Prepare (or find in the cache) the bed of ``seed``: a task of its own, so that every
-    run on it finds it ready."""
+    run on it finds it ready. ``preset`` as :func:`preset_of` takes it; ``damping``
+    overrides the law the bed settles with, as :func:`simulate.run_drop` does."""
     import simulate
 
     _set_threads(threads)
+    pre = preset_of(preset)
+    if damping is not None:
+        pre = dataclasses.replace(pre, model=dataclasses.replace(pre.model, damping=damping))
     t0 = time.perf_counter()
-    bed = simulate.prepare_preset_bed(preset, seed=seed, progress=False)
+    bed = simulate.prepare_preset_bed(pre, seed=seed, progress=False)
     return {"seed": int(seed), "bed_key": bed.info.get("key"),
             "wall_s": time.perf_counter() - t0}
 
@@ -351,6 +395,7 @@ def run_task(config: dict, out: str, threads: int = 1, *_beds) -> dict:
     t0 = time.perf_counter()
     kw = {k: v for k, v in config.items() if k not in CONTACT_PARAMETERS or v is not None}
     kw["contact_windows_s"] = [tuple(w) for w in kw["contact_windows_s"]]
+    kw["preset"] = preset_of(kw["preset"])
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", Note)
         run = simulate.run_drop(kw.pop("v0_m_s"), progress=False, **kw)
@@ -590,16 +635,17 @@ def _schedule(client, n_threads: int, todo, manifest: _Manifest, out: Path, prog
     beds = {}
     for e in todo:
         cfg = e["config"]
-        bk = (cfg["preset"], cfg["seed"])
+        bk = _bed_spec(cfg)
         if bk not in beds:
+            tag = hashlib.sha256(repr((bk, _physics_hash())).encode()).hexdigest()[:12]
             beds[bk] = client.submit(bed_task, cfg["preset"], cfg["seed"], n_threads,
-                                     key=f"bed-{cfg['preset']}-{cfg['seed']}-{_physics_hash()}",
+                                     cfg.get("damping"), key=f"bed-s{cfg['seed']}-{tag}",
                                      retries=RETRIES, priority=10, pure=False)
     futures = {}
     for e in todo:
         cfg = e["config"]
         fut = client.submit(run_task, cfg, str(out.resolve()), n_threads,
-                            beds[(cfg["preset"], cfg["seed"])], key=f"run-{e['key']}",
+                            beds[_bed_spec(cfg)], key=f"run-{e['key']}",
                             retries=RETRIES, pure=False)
         futures[fut] = e
     bar = _bar(len(manifest.entries), c0["finished"], progress)
@@ -675,7 +721,8 @@ def sweep(v0_m_s=FROM_PROFILE, *, out, runs=FROM_PROFILE, profile: str = "quick"
           preset=FROM_PROFILE, duration_s=FROM_PROFILE, dt_s=FROM_PROFILE, seed: int = 0,
           snapshot_times_s=C.SNAPSHOT_TIMES_S, k_N_per_m: float | None = None,
           gamma_n_per_s: float | None = None, gamma_s_per_s: float | None = None,
-          mu: float | None = None, scheduler: str | None = None, workers: int | None = None,
+          mu: float | None = None, damping: str | None = None, tangential: str | None = None,
+          scheduler: str | None = None, workers: int | None = None,
           threads: int | None = None, force_new: bool = False,
           progress: bool = True) -> dict:
     """The ``granimpact sweep`` command: every (v0, seed) an independent run.
@@ -698,6 +745,8 @@ def sweep(v0_m_s=FROM_PROFILE, *, out, runs=FROM_PROFILE, profile: str = "quick"
         Seed of the first run's bed.
     k_N_per_m, gamma_n_per_s, gamma_s_per_s, mu : float, optional
         The runs' contact parameters (default the preset's; :func:`simulate.run_drop`).
+    damping, tangential : str, optional
+        The runs' normal damping and tangential law (:func:`simulate.run_drop`).
     scheduler : str, optional
         ``tcp://HOST:PORT`` of a running Dask scheduler (docs/sweeps.md).
     workers, threads : int, optional
@@ -738,7 +787,8 @@ def sweep(v0_m_s=FROM_PROFILE, *, out, runs=FROM_PROFILE, profile: str = "quick"
                "gamma_s_per_s": gamma_s_per_s, "mu": mu}
     common = {"preset": _pick(preset, prof.preset), "duration_s": _pick(duration_s,
                                                                          prof.duration_s),
-              "dt_s": _pick(dt_s, prof.dt_s), "snapshot_times_s": snapshot_times_s, **contact}
+              "dt_s": _pick(dt_s, prof.dt_s), "snapshot_times_s": snapshot_times_s, **contact,
+              "damping": damping, "tangential": tangential}
     dropped = [t for t in C.SNAPSHOT_TIMES_S if tuple(snapshot_times_s) == C.SNAPSHOT_TIMES_S
                and t > float(common["duration_s"])]
     if dropped:

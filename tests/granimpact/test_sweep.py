@@ -63,7 +63,7 @@ def test_the_key_names_everything_that_determines_a_run():
     key = S.run_key(base)
     assert S.run_key(dict(base)) == key
     for change in ({"dt_s": 2e-6}, {"seed": 1}, {"v0_m_s": 1.5}, {"mu": 0.5},
-                   {"preset": "small"}, {"duration_s": 0.06}):
+                   {"preset": "small"}, {"duration_s": 0.06}, {"damping": "symmetric"}):
         assert S.run_key({**base, **change}) != key, change
     # the default snapshot times beyond the duration are left out of the configuration
     assert S.run_config(1.0, 0, preset="tiny", duration_s=0.05)["snapshot_times_s"] == [
