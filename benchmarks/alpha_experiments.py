@@ -1,0 +1,61 @@
+"""The alpha investigation's experiments (docs/reproduction.md): sweeps that change one thing.
+
+Each experiment is the quick profile's runs (paper bed, 5 us, 0.3 s) at v0 = 1.12, 2.38 and
+3.63 m/s on the beds of seeds 0 and 1, the same seeds as the baseline (the quick sweep), with
+one change:
+
+- ``symmetric``: normal damping in both phases of a contact (no Heaviside factor), bed and drop;
+- ``spring``: the Cundall-Strack tangential spring during the drop (the bed then does not
+  creep under the paper's law);
+- ``h65``: a bed of the paper's quoted height, 65 d1 at the same area fraction, with fewer
+  grains (13,283: 15,000 x 65 / 73.4, in the paper's 84:16 mix) in the paper's 225 d1 box;
+- ``wide``: 15,000 grains in a box 254 d1 wide, which stand 65 d1 tall (and put the walls
+  further from the projectile).
+
+Usage: ``python benchmarks/alpha_experiments.py OUT NAME [NAME ...]``; each writes the sweep
+folder ``OUT/NAME`` (resumed if there), to be read with ``granimpact reproduce OUT/NAME``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import sys
+from pathlib import Path
+
+import simulate
+from granimpact import constants as C
+from granimpact.sweep import execute, run_config, settings_of
+
+V0 = (1.12, 2.38, 3.63)
+SEEDS = (0, 1)
+COMMON = dict(duration_s=0.3, dt_s=5e-6)
+PAPER = simulate.get_preset("paper")
+HEIGHT_D1 = 73.4  # the shipped paper bed's height in d1 (docs/simulation.md)
+
+
+def _preset(name: str, **bed):
+    return dataclasses.replace(PAPER, name=name, bed=dataclasses.replace(PAPER.bed, **bed),
+                               description=f"alpha experiment {name}")
+
+
+N = round((C.N_SMALL + C.N_LARGE) * 65 / HEIGHT_D1)
+EXPERIMENTS = {
+    "symmetric": dict(damping="symmetric"),
+    "spring": dict(tangential="spring"),
+    "h65": dict(preset=_preset("h65", n_small=round(N * 0.84), n_large=N - round(N * 0.84))),
+    "wide": dict(preset=_preset("wide", width_m=round(225 * HEIGHT_D1 / 65) * C.D_SMALL_M)),
+}
+
+
+def main(out, *names):
+    for name in names:
+        kw = {"preset": "paper", **COMMON, **EXPERIMENTS[name]}
+        configs = [run_config(v, s, **kw) for v in V0 for s in SEEDS]
+        print(f"=== {name}: {len(configs)} runs into {Path(out) / name}", flush=True)
+        m = execute(configs, out=Path(out) / name, settings=settings_of(configs[0]),
+                    progress=False)
+        print(f"=== {name}: {m['counts']}", flush=True)
+
+
+if __name__ == "__main__":
+    main(*sys.argv[1:])
