@@ -1,6 +1,6 @@
 #!/bin/bash
 # Two one-thread runs at a time against one two-thread run, on the paper bed (granimpact bench).
-cd /work/wt-sweep
+cd "$(dirname "$0")/.."
 B=".venv/bin/granimpact bench --preset paper --steps 4000 --json"
 for rep in 1 2 3; do
   echo "rep $rep 2x1 $(date -Is) load $(cut -d' ' -f1 /proc/loadavg)"

@@ -535,7 +535,7 @@ def _bar(total: int, done: int, progress: bool):
     from tqdm.auto import tqdm
 
     return tqdm(total=total, initial=done, desc="sweep", unit="run", file=sys.stderr,
-                bar_format="{desc}: {n}/{total} runs [{elapsed}<{remaining}] {postfix}",
+                bar_format="{desc}: {n}/{total} runs [{elapsed}<{remaining}{postfix}]",
                 disable=None)
 
 

@@ -250,3 +250,23 @@ def test_a_full_disk_is_one_line_exit_2_and_loses_no_finished_run(small_disk, ca
     assert read_sweep(out)["counts"]["finished"] == 6
     for name, prints in kept.items():
         assert _fingerprint(out / "runs" / name) == prints
+
+
+# ------------------------------------------------------------------ reproduce --run
+def test_reproduce_run_makes_the_profiles_sweep_then_its_table(tmp_path, monkeypatch, capsys):
+    import dataclasses
+
+    # the quick profile on the tiny bed: the chaining, not the physics, is under test here
+    tiny = dataclasses.replace(S.PROFILES["quick"], v0_m_s=(1.0, 2.0), runs=1, preset="tiny",
+                               duration_s=0.2)
+    monkeypatch.setitem(S.PROFILES, "quick", tiny)
+    out = tmp_path / "rep"
+    assert cli.main(["reproduce", "--run", "--profile", "quick", "--out", str(out),
+                     "--no-progress"]) == 0
+    assert f"wrote {out}/index.html" in capsys.readouterr().out
+    assert read_sweep(out / "sweep")["counts"]["finished"] == 2
+    table = json.loads((out / "ensemble.json").read_text())["table"]
+    assert next(r for r in table if r["key"] == "alpha_s_per_cm")["runs"] == 2
+    with pytest.raises(InputError, match="needs a sweep folder"):
+        S.reproduce(out=tmp_path / "x")
+
