@@ -218,6 +218,23 @@ def test_a_worker_killed_mid_sweep_every_run_finishes_once(tmp_path):
         read_run(out / e["folder"])
 
 
+def test_a_run_that_keeps_failing_is_recorded_and_the_others_finish(tmp_path):
+    kw = {k: v for k, v in TINY_KW.items() if k != "progress"}
+    good = S.run_config(1.0, 0, **kw)
+    bad = {**S.run_config(1.5, 0, **kw), "v0_m_s": -1.0}  # past the checks: fails on a worker
+    m = S.execute([good, bad], out=tmp_path / "s", progress=False)
+    states = {e["v0_m_s"]: e for e in m["runs"]}
+    assert states[1.0]["state"] == "finished"
+    assert states[-1.0]["state"] == "failed" and "`v0` must be >= 0" in states[-1.0]["error"]
+    assert m["counts"] == {"pending": 0, "running": 0, "finished": 1, "failed": 1}
+    failed = [e for e in _events(tmp_path / "s") if e["event"] == "failed"]
+    assert [e["key"] for e in failed] == [states[-1.0]["key"]]
+    # tried 1 + RETRIES times before it was given up
+    started = [e for e in _events(tmp_path / "s") if e["event"] == "started"
+               and e["key"] == states[-1.0]["key"]]
+    assert len(started) == 1 + S.RETRIES
+
+
 # ------------------------------------------------------------------ a full disk
 @pytest.fixture
 def small_disk(tmp_path):
