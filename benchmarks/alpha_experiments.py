@@ -1,8 +1,8 @@
 """The alpha investigation's experiments (docs/reproduction.md): sweeps that change one thing.
 
 Each experiment is the quick profile's runs (paper bed, 5 us, 0.3 s) at v0 = 1.12, 2.38 and
-3.63 m/s on the beds of seeds 0 and 1, the same seeds as the baseline (the quick sweep), with
-one change:
+3.63 m/s on the bed of seed 0 (``SEEDS``; one seed for the CPU time the measurements had),
+the same seed as runs of the baseline (the quick sweep), with one change:
 
 - ``symmetric``: normal damping in both phases of a contact (no Heaviside factor), bed and drop;
 - ``spring``: the Cundall-Strack tangential spring during the drop (the bed then does not
@@ -27,7 +27,7 @@ from granimpact import constants as C
 from granimpact.sweep import execute, run_config, settings_of
 
 V0 = (1.12, 2.38, 3.63)
-SEEDS = (0, 1)
+SEEDS = (0,)
 COMMON = dict(duration_s=0.3, dt_s=5e-6)
 PAPER = simulate.get_preset("paper")
 HEIGHT_D1 = 73.4  # the shipped paper bed's height in d1 (docs/simulation.md)
