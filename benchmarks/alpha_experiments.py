@@ -14,6 +14,9 @@ the same seed as runs of the baseline (the quick sweep), with one change:
 
 Usage: ``python benchmarks/alpha_experiments.py OUT NAME [NAME ...]``; each writes the sweep
 folder ``OUT/NAME`` (resumed if there), to be read with ``granimpact reproduce OUT/NAME``.
+``python benchmarks/alpha_experiments.py table OUT BASELINE_SWEEP`` prints each experiment's
+alpha, per-run a / (v0 g), stopping time, bed height and force at 2.38 m/s beside the
+baseline's runs on the same seeds and speeds.
 """
 
 from __future__ import annotations
@@ -57,5 +60,43 @@ def main(out, *names):
         print(f"=== {name}: {m['counts']}", flush=True)
 
 
+def table(out, baseline):
+    import numpy as np
+
+    from compare import analyse_sweep
+    from compare.fits import fit_alpha
+
+    def rows(ens):
+        r = ens.runs
+        return r[r["seed"].isin(SEEDS) & r["v0_m_s"].round(3).isin(V0)]
+
+    def line(name, r, meta):
+        fit = fit_alpha(r["v0_m_s"], r["a_m_s2"])
+        per = "  ".join(f"{v:.2f}: {a:.5f}" for v, a in zip(r["v0_m_s"], r["alpha_s_per_cm"]))
+        f238 = r.loc[r["v0_m_s"].round(2) == 2.38, "mean_force_N"]
+        stop = "/".join(f"{t:.3f}" for t in r["t_stop_s"])
+        print(f"{name:>9}: alpha {fit['alpha_s_per_cm']:.5f} +- "
+              f"{fit.err('alpha_s_per_cm'):.5f} s/cm ({fit.n} runs); a/(v0 g) {per}; stop "
+              f"{stop} s; F(2.38) {float(f238.mean()) if len(f238) else np.nan:.3f} N; {meta}")
+
+    base = analyse_sweep(baseline, force_laws=False, progress=False)
+    b0 = base.comparison.runs[0].run.meta
+    line("baseline", rows(base).sort_values("v0_m_s"),
+         f"bed {b0['bed_height_m'] * 100:.1f} cm, phi {b0['area_fraction']:.3f}")
+    for name in EXPERIMENTS:
+        folder = Path(out) / name
+        if not (folder / "sweep.json").exists():
+            print(f"{name:>9}: not run")
+            continue
+        ens = analyse_sweep(folder, force_laws=False, progress=False)
+        m = ens.comparison.runs[0].run.meta
+        line(name, rows(ens).sort_values("v0_m_s"),
+             f"bed {m['bed_height_m'] * 100:.1f} cm, phi {m['area_fraction']:.3f}, width "
+             f"{m['container_width_m'] * 100:.1f} cm")
+
+
 if __name__ == "__main__":
-    main(*sys.argv[1:])
+    if sys.argv[1] == "table":
+        table(*sys.argv[2:])
+    else:
+        main(*sys.argv[1:])

@@ -10,7 +10,6 @@ spread (each run's alpha against v0, and a against v0 with the fitted line).
 
 from __future__ import annotations
 
-import base64
 import datetime as _dt
 import math
 from pathlib import Path
@@ -20,7 +19,7 @@ import numpy as np
 from compare.analysis import PAPER
 from compare.ensemble import Ensemble, analyse_sweep
 from compare.figures import Figure, _save, draw_all
-from compare.report import _CSS, _SCRIPT_HEAD, _SCRIPT_TAIL, _e, _fmt, _pm, _table
+from compare.report import _CSS, _SCRIPT_HEAD, _SCRIPT_TAIL, _e, _figures, _fmt, _pm, _table
 from granimpact.formats import atomic_path, check_out_dir, tool_version, write_json
 
 
@@ -132,21 +131,10 @@ def _runs(ens: Ensemble) -> str:
                    "force (N)", "flatness p", "wall (s)"], rows)
 
 
-def _figures(figs: dict) -> str:
-    out = []
-    for name, fig in figs.items():
-        if fig:
-            data = base64.b64encode(Path(fig.png).read_bytes()).decode("ascii")
-            out.append(f'<figure><img alt="{_e(name)}" src="data:image/png;base64,{data}">'
-                       f"<figcaption>{_e(fig.caption)}</figcaption></figure>")
-        else:
-            out.append(f'<p class="fail">{_e(name)} not drawn: {_e(fig.reason)}</p>')
-    return "".join(out)
-
-
-def render_ensemble_html(ens: Ensemble, figs: dict, *,
-                         title: str = "The paper's table from a sweep") -> str:
-    """The report page of an :class:`~compare.ensemble.Ensemble` with its figures drawn."""
+def render_ensemble_html(ens: Ensemble, *, title: str = "The paper's table from a sweep"
+                         ) -> str:
+    """The report page of an :class:`~compare.ensemble.Ensemble` with its figures drawn
+    (``ens.comparison.figures``)."""
     s = ens.sweep
     st = s.get("settings", {})
     sp = ens.spread
@@ -187,7 +175,7 @@ projectile's bottom reaches the mean bed surface.</p>
 <h2>Per impact speed (mean &plusmn; s.e. over runs)</h2>{_per_v0(ens)}
 <h2>Force distributions: F* per impact speed</h2>{_fstar(ens)}
 <h2>Every run</h2>{_runs(ens)}
-<h2>Figures</h2>{_figures(figs)}
+<h2>Figures</h2>{_figures(ens.comparison)}
 {_SCRIPT_TAIL}</body></html>
 """
 
@@ -216,10 +204,11 @@ def write_ensemble_report(sweep_dir, *, out, progress: bool | None = None,
     out.mkdir(parents=True, exist_ok=True)
     figs = {"spread": _spread_figure(ens, out / "figures")}
     figs.update(draw_all(ens.comparison, out / "figures"))
+    ens.comparison.figures = figs
     with atomic_path(out / "runs.csv") as tmp:
         ens.runs.to_csv(tmp, index=False, float_format="%.8g")
     write_json(out / "ensemble.json", ens.summary())
     page = out / "index.html"
     with atomic_path(page) as tmp:
-        tmp.write_text(render_ensemble_html(ens, figs), encoding="utf-8")
+        tmp.write_text(render_ensemble_html(ens), encoding="utf-8")
     return page
