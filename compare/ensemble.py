@@ -13,8 +13,8 @@ of runs behind it:
 - per impact speed: deceleration, stopping time, depth, final depth, the
   drag spectrum's beta and the mean force in 0.100-0.108 s (mean, standard
   error, number of runs);
-- the flatness of the deceleration over the penetration window, tested over
-  the runs (a one-sample t-test of each run's relative change across it);
+- the flatness of the deceleration over the penetration window, tested at each
+  speed over its runs (a one-sample t-test of each run's relative change across it);
 - the force on the projectile at 2.38 m/s both as the grains' push (the
   ``F_N`` column) and as the net force ``F - m g``;
 - P(F, t) at the paper's four times pooled over the runs at each speed, F*
@@ -108,10 +108,11 @@ class Ensemble:
             rows.append(_row(f"t_stop_s@{v:g}", f"measured stopping time at {v * 100:.0f} "
                              "cm/s, s", PAPER["t_stop_s"], r["t_stop_s_mean"],
                              r["t_stop_s_sem"], r["t_stop_s_n"]))
-        fl = self.flatness
-        rows.append(_row("relative_change", "change of the deceleration across 0.02-0.15 s "
-                         "(relative; 0 = constant)", (0.0, None), fl["mean"], fl["sem"],
-                         fl["n"], note=f"t-test over runs p = {fl['p_value']:.3g}"))
+        for v, fl in self.flatness["by_v0"].items():
+            rows.append(_row(f"relative_change@{v:g}", "relative change of the deceleration "
+                             f"across 0.02-0.15 s at {v * 100:.0f} cm/s (0: constant)",
+                             (0.0, None), fl["mean"], fl["sem"], fl["n"],
+                             note=f"t-test over runs p = {fl['p_value']:.3g}"))
         b = self.at(PAPER["beta_v0_m_s"])
         rows.append(_row("beta", f"drag spectrum exponent beta at {b['v0_m_s'] * 100:.0f} "
                          "cm/s", PAPER["beta"], b["beta_mean"], b["beta_sem"], b["beta_n"]))
@@ -224,16 +225,23 @@ def _per_v0(runs: pd.DataFrame) -> pd.DataFrame:
 
 
 def _flatness(runs: pd.DataFrame) -> dict:
-    s = mean_sem(runs["relative_change"])
-    p = math.nan
-    if s["n"] > 1 and s["sd"] > 0:
-        p = float(stats.ttest_1samp(runs["relative_change"].dropna(), 0.0).pvalue)
-    not_flat = int(np.sum(runs["flat_p"].to_numpy(float) < 0.05))
-    return {**s, "p_value": p, "runs_not_flat_at_5pct": not_flat,
-            "test": "one-sample t-test over runs of each run's relative change of the "
-                    "deceleration across the penetration window (block slope x span / mean, "
-                    "fits.fit_penetration's flatness); 0 means constant",
-            "constant": bool(p > 0.05) if np.isfinite(p) else None}
+    """The constant-deceleration test at each impact speed, over its runs."""
+    by_v0 = {}
+    for v, g in runs.groupby(runs["v0_m_s"].round(3)):
+        s = mean_sem(g["relative_change"])
+        p = math.nan
+        if s["n"] > 1 and s["sd"] > 0:
+            p = float(stats.ttest_1samp(g["relative_change"].dropna(), 0.0).pvalue)
+        by_v0[float(v)] = {**s, "p_value": p,
+                           "runs_not_flat_at_5pct": int(np.sum(g["flat_p"].to_numpy(float)
+                                                               < 0.05)),
+                           "constant": bool(p > 0.05) if np.isfinite(p) else None}
+    verdicts = [f["constant"] for f in by_v0.values()]
+    return {"by_v0": by_v0,
+            "constant": None if None in verdicts else all(verdicts),
+            "test": "at each v0, a one-sample t-test over its runs of each run's relative "
+                    "change of the deceleration across the penetration window (block slope "
+                    "x span / mean, fits.fit_penetration's flatness); 0 means constant"}
 
 
 def _spread(runs: pd.DataFrame) -> dict:

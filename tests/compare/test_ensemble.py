@@ -85,10 +85,12 @@ def test_per_v0_statistics_and_stopping_times(ens):
 
 def test_constant_deceleration_is_found_constant_and_a_fading_one_is_not(ens, tmp_path):
     assert ens.flatness["constant"] is True
-    fading = analyse_sweep(_sweep(tmp_path, slope_m_s3=-60.0, seeds=range(2)),
+    assert sorted(ens.flatness["by_v0"]) == list(V0)
+    fading = analyse_sweep(_sweep(tmp_path, slope_m_s3=-60.0, seeds=range(3)),
                            force_laws=False)
     assert fading.flatness["constant"] is False
-    assert fading.flatness["mean"] < 0 and fading.flatness["p_value"] < 0.01
+    for f in fading.flatness["by_v0"].values():
+        assert f["mean"] < 0 and f["p_value"] < 0.05
 
 
 def test_fstar_slope_from_the_pooled_runs(ens):
