@@ -177,6 +177,15 @@ def test_a_folder_of_other_settings_is_refused_naming_them(killed_and_resumed, c
     assert read_sweep(out)["counts"]["finished"] == 4  # untouched
 
 
+def test_force_new_starts_afresh(tmp_path):
+    out = tmp_path / "s"
+    S.sweep("1.0", runs=1, out=out, **TINY_KW)
+    old = _finished(out)
+    m = S.sweep("1.0", runs=1, out=out, force_new=True, **{**TINY_KW, "dt_s": 2e-6})
+    assert m["settings"]["dt_s"] == 2e-6 and m["counts"]["finished"] == 1
+    assert len(old) == 1 and not old[0].exists() and len(_finished(out)) == 1
+
+
 # ------------------------------------------------------------------ a worker that dies
 def test_a_worker_killed_mid_sweep_every_run_finishes_once(tmp_path):
     from distributed import Client, LocalCluster
