@@ -348,10 +348,12 @@ def _set_threads(threads: int) -> int:
     return n
 
 
-def bed_task(preset, seed: int, threads: int = 1, damping: str | None = None) -> dict:
+def bed_task(preset, seed: int, threads: int = 1, damping: str | None = None,
+             out: str | None = None) -> dict:
     """Prepare (or find in the cache) the bed of ``seed``: a task of its own, so that every
     run on it finds it ready. ``preset`` as :func:`preset_of` takes it; ``damping``
-    overrides the law the bed settles with, as :func:`simulate.run_drop` does."""
+    overrides the law the bed settles with, as :func:`simulate.run_drop` does; ``out``,
+    the sweep folder whose event log records it."""
     import simulate
 
     _set_threads(threads)
@@ -360,8 +362,11 @@ def bed_task(preset, seed: int, threads: int = 1, damping: str | None = None) ->
         pre = dataclasses.replace(pre, model=dataclasses.replace(pre.model, damping=damping))
     t0 = time.perf_counter()
     bed = simulate.prepare_preset_bed(pre, seed=seed, progress=False)
-    return {"seed": int(seed), "bed_key": bed.info.get("key"),
-            "wall_s": time.perf_counter() - t0}
+    res = {"seed": int(seed), "bed_key": bed.info.get("key"),
+           "wall_s": time.perf_counter() - t0}
+    if out is not None:
+        _log_event(Path(out), "bed", **res)
+    return res
 
 
 def run_task(config: dict, out: str, threads: int = 1, *_beds) -> dict:
@@ -639,7 +644,8 @@ def _schedule(client, n_threads: int, todo, manifest: _Manifest, out: Path, prog
         if bk not in beds:
             tag = hashlib.sha256(repr((bk, _physics_hash())).encode()).hexdigest()[:12]
             beds[bk] = client.submit(bed_task, cfg["preset"], cfg["seed"], n_threads,
-                                     cfg.get("damping"), key=f"bed-s{cfg['seed']}-{tag}",
+                                     cfg.get("damping"), str(out.resolve()),
+                                     key=f"bed-s{cfg['seed']}-{tag}",
                                      retries=RETRIES, priority=10, pure=False)
     futures = {}
     for e in todo:
