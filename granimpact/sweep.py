@@ -493,15 +493,11 @@ def _entry(config: dict, key: str) -> dict:
             "host": None, "config": config}
 
 
-def _clean_temporaries(runs_dir: Path) -> list[str]:
+def _clean_temporaries(runs_dir: Path) -> None:
     """Remove the temporary folders a killed sweep left (never a run under its final name)."""
-    gone = []
-    if runs_dir.is_dir():
-        for p in runs_dir.iterdir():
-            if p.name.startswith(".") and p.is_dir():
-                shutil.rmtree(p, ignore_errors=True)
-                gone.append(p.name)
-    return gone
+    for p in runs_dir.iterdir():
+        if p.name.startswith(".") and p.is_dir():
+            shutil.rmtree(p, ignore_errors=True)
 
 
 class _Manifest:
@@ -509,8 +505,6 @@ class _Manifest:
 
     def __init__(self, out: Path, entries: list, extra: dict):
         self.out, self.entries, self.extra = out, entries, extra
-        self.by_key = {e["key"]: e for e in entries}
-        self.t0 = time.perf_counter()
 
     def counts(self) -> dict:
         c = {s: 0 for s in ("pending", "running", "finished", "failed")}
@@ -520,7 +514,8 @@ class _Manifest:
 
     def write(self) -> None:
         now = time.strftime("%Y-%m-%dT%H:%M:%S%z")
-        self.extra.setdefault("created", now)
+        if not self.extra.get("created"):
+            self.extra["created"] = now
         try:
             write_sweep(self.out, {**self.extra, "updated": now, "counts": self.counts(),
                                    "runs": self.entries})
