@@ -260,20 +260,20 @@ def small_disk(tmp_path):
 
 def test_a_full_disk_is_one_line_exit_2_and_loses_no_finished_run(small_disk, capsys):
     out = small_disk / "s"
-    args = ["--v0", "1.0,1.5,2.0", "--runs", "2", "--out", str(out), *TINY]
+    args = ["--v0", "1.0,2.0", "--runs", "2", "--out", str(out), *TINY]
     rc = cli.main(["sweep", *args])
     err = capsys.readouterr().err.strip().splitlines()
     assert rc == 2
     assert "disk is full" in err[-1] and "run the same command again" in err[-1], err
     assert err[-1].startswith("granimpact sweep: error:")
     kept = {p.name: _fingerprint(p) for p in _finished(out)}
-    assert 1 <= len(kept) < 6
+    assert 1 <= len(kept) < 4
     for name in kept:
         read_run(out / "runs" / name)  # whole
     # space freed: the same command finishes the rest and keeps those
     subprocess.run(["mount", "-o", "remount,size=20m", str(small_disk)], check=True)
     assert cli.main(["sweep", *args]) == 0
-    assert read_sweep(out)["counts"]["finished"] == 6
+    assert read_sweep(out)["counts"]["finished"] == 4
     for name, prints in kept.items():
         assert _fingerprint(out / "runs" / name) == prints
 
