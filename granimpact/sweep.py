@@ -29,6 +29,7 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import errno
+import functools
 import hashlib
 import json
 import math
@@ -212,7 +213,10 @@ def check_scheduler(scheduler: str, *, timeout_s: float = CONNECT_TIMEOUT_S) -> 
     return text if scheme else f"tcp://{text}"
 
 
+@functools.lru_cache(maxsize=1)
 def _physics_hash() -> str:
+    """Hash of simulate's sources that decide a run, read once per process: the code this
+    process runs, even if the files change under it."""
     import simulate
 
     here = Path(simulate.__file__).resolve().parent
@@ -369,12 +373,14 @@ def bed_task(preset, seed: int, threads: int = 1, damping: str | None = None,
     return res
 
 
-def run_task(config: dict, out: str, threads: int = 1, *_beds) -> dict:
+def run_task(config: dict, out: str, threads: int = 1, key: str | None = None,
+             *_beds) -> dict:
     """Run one configuration into ``OUT/runs/<name>/``; the Dask task of a sweep.
 
     Takes and returns plain data only: the run itself comes back as its folder
     in the shared output folder. A run already finished there (its folder
-    carries its key) is not run again.
+    carries its key) is not run again. ``key`` is the key the sweep computed:
+    a worker whose own differs runs other code, and refuses the run.
 
     Returns
     -------
@@ -389,7 +395,12 @@ def run_task(config: dict, out: str, threads: int = 1, *_beds) -> dict:
     if not out.is_dir():
         raise InputError(f"worker {socket.gethostname()}: the sweep folder {out} is not "
                          "visible here; workers must see the output folder at the same path.")
-    key = run_key(config)
+    own = run_key(config)
+    if key is not None and own != key:
+        raise InputError(f"worker {socket.gethostname()} runs other simulation code than the "
+                         f"sweep (key {own} here, {key} there); install the same granimpact "
+                         "on every worker.")
+    key = own
     folder = out / RUNS_DIR / run_folder_name(config["v0_m_s"], config["seed"], key)
     me = {"key": key, "host": socket.gethostname(), "pid": os.getpid()}
     if finished_key(folder) == key:
@@ -645,7 +656,7 @@ def _schedule(client, n_threads: int, todo, manifest: _Manifest, out: Path, prog
     futures = {}
     for e in todo:
         cfg = e["config"]
-        fut = client.submit(run_task, cfg, str(out.resolve()), n_threads,
+        fut = client.submit(run_task, cfg, str(out.resolve()), n_threads, e["key"],
                             beds[_bed_spec(cfg)], key=f"run-{e['key']}",
                             retries=RETRIES, pure=False)
         futures[fut] = e

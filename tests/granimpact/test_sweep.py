@@ -70,6 +70,13 @@ def test_the_key_names_everything_that_determines_a_run():
         0.02, 0.05]
 
 
+def test_a_worker_with_other_code_refuses_the_run(tmp_path):
+    cfg = S.run_config(1.0, 0, **{k: v for k, v in TINY_KW.items() if k != "progress"})
+    with pytest.raises(InputError, match="other simulation code"):
+        S.run_task(cfg, str(tmp_path), 1, "0" * 16)
+    assert not (tmp_path / "runs").exists()
+
+
 def test_local_layout_gives_each_core_a_one_thread_run():
     assert S.local_layout(10, cores=2) == (2, 1)
     assert S.local_layout(1, cores=2) == (1, 2)  # a lone run takes both cores
