@@ -14,22 +14,28 @@ import datetime as _dt
 import math
 from pathlib import Path
 
+import matplotlib
 import numpy as np
 
 from compare.analysis import PAPER
 from compare.ensemble import Ensemble, analyse_sweep
-from compare.figures import Figure, _save, draw_all
+from compare.figures import STYLE, Figure, _new, _save, draw_all
 from compare.report import _CSS, _SCRIPT_HEAD, _SCRIPT_TAIL, _e, _figures, _fmt, _pm, _table
 from granimpact.formats import atomic_path, check_out_dir, tool_version, write_json
 
 
 def _spread_figure(ens: Ensemble, folder: Path) -> Figure:
-    import matplotlib.pyplot as plt
-
+    """Each run's a / (v0 g) and deceleration against v0, drawn as the paper's figures are."""
     runs = ens.runs
     if runs.empty:
         return Figure("spread", False, reason="no finished run")
-    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(9, 3.6))
+    with matplotlib.rc_context(STYLE):
+        return _draw_spread(ens, runs, folder)
+
+
+def _draw_spread(ens: Ensemble, runs, folder: Path) -> Figure:
+    fig = _new(8.0, 3.4)
+    ax1, ax2 = fig.subplots(1, 2)
     v = runs["v0_m_s"].to_numpy(float) * 100
     ax1.plot(v, runs["alpha_s_per_cm"] * 1e3, "o", mfc="none", label="each run")
     pv = ens.per_v0
@@ -44,15 +50,14 @@ def _spread_figure(ens: Ensemble, folder: Path) -> Figure:
         ax1.axhspan((a - ae) * 1e3, (a + ae) * 1e3, color="C1", alpha=0.2)
     ax1.set(xlabel="v0 (cm/s)", ylabel="a / (v0 g)  (10$^{-3}$ s/cm)",
             title="each run's alpha")
-    ax1.legend(fontsize=7)
+    ax1.legend(fontsize=8)
     ax2.plot(v, runs["a_m_s2"] * 100, "o", mfc="none", label="each run")
     x = np.linspace(0, v.max() * 1.05, 50)
     ax2.plot(x, pa * x * 981, "k--", lw=1, label="paper: alpha v0 g")
     if ens.alpha:
         ax2.plot(x, ens.alpha["alpha_s_per_cm"] * x * 981, color="C1", label="fit over runs")
     ax2.set(xlabel="v0 (cm/s)", ylabel="a (cm/s$^2$)", title="deceleration in 0.02-0.15 s")
-    ax2.legend(fontsize=7)
-    fig.tight_layout()
+    ax2.legend(fontsize=8)
     return _save(fig, folder, "spread", "The run-to-run spread: each run's a / (v0 g), the "
                  "mean per speed with its standard error, the fit a = alpha v0 g over every "
                  "run (band: its error) and the paper's alpha (grey band); right, each run's "

@@ -114,6 +114,15 @@ def test_the_report_shows_the_paper_beside_the_sweep_and_the_failed_run(ens, tmp
     assert len(summary["runs"]) == 6 and (tmp_path / "rep" / "figures" / "spread.png").exists()
 
 
+def test_the_spread_figure_is_laid_out_cleanly(ens, tmp_path):
+    from compare.ensemble_report import _spread_figure
+    from compare.figures import layout_overlaps
+
+    fig = _spread_figure(ens, tmp_path)
+    assert fig and fig.png.exists()
+    assert layout_overlaps(fig.figure) == []
+
+
 def test_a_sweep_without_finished_runs_is_refused(tmp_path):
     write_sweep(tmp_path, {"settings": {}, "runs": []})
     with pytest.raises(InputError, match="no finished run"):
