@@ -12,7 +12,8 @@ the same seed as runs of the baseline (the quick sweep), with one change:
 - ``wide``: 15,000 grains in a box 254 d1 wide, which stand 65 d1 tall (and put the walls
   further from the projectile).
 
-Usage: ``python benchmarks/alpha_experiments.py OUT NAME [NAME ...]``; each writes the sweep
+Usage: ``python benchmarks/alpha_experiments.py [--workers N] OUT NAME [NAME ...]``; each
+writes the sweep
 folder ``OUT/NAME`` (resumed if there), to be read with ``granimpact reproduce OUT/NAME``.
 ``python benchmarks/alpha_experiments.py table OUT BASELINE_SWEEP`` prints each experiment's
 alpha, per-run a / (v0 g), stopping time, bed height and force at 2.38 m/s beside the
@@ -50,13 +51,13 @@ EXPERIMENTS = {
 }
 
 
-def main(out, *names):
+def main(out, *names, workers=None):
     for name in names:
         kw = {"preset": "paper", **COMMON, **EXPERIMENTS[name]}
         configs = [run_config(v, s, **kw) for v in V0 for s in SEEDS]
         print(f"=== {name}: {len(configs)} runs into {Path(out) / name}", flush=True)
         m = execute(configs, out=Path(out) / name, settings=settings_of(configs[0]),
-                    progress=False)
+                    workers=workers, progress=False)
         print(f"=== {name}: {m['counts']}", flush=True)
 
 
@@ -96,7 +97,10 @@ def table(out, baseline):
 
 
 if __name__ == "__main__":
-    if sys.argv[1] == "table":
-        table(*sys.argv[2:])
+    args = sys.argv[1:]
+    if args[0] == "table":
+        table(*args[1:])
+    elif args[0] == "--workers":  # --workers N OUT NAME ...: runs at a time
+        main(*args[2:], workers=int(args[1]))
     else:
-        main(*sys.argv[1:])
+        main(*args)
