@@ -131,7 +131,8 @@ class Ensemble:
                              "(time invariant?)", (None, None), same.stats.get("ks_p")
                              if same else math.nan, math.nan, n5,
                              note=(("same distribution" if same.stats["same"] else
-                                    "different") + f" (KS p = {same.stats['ks_p']:.3g})")
+                                    "different") + f" (KS p = {same.stats['ks_p']:.3g}, AD p "
+                                   f"= {same.stats['ad_p']:.3g})")
                              if same else same.reason))
             sl = fa.slope["inflection"]
             rows.append(_row("fstar_slope_mN_s_per_cm", "F* against v0, slope, mN s/cm "
@@ -166,6 +167,7 @@ class Ensemble:
             "per_v0": self.per_v0.to_dict(orient="records"),
             "fstar": fstar,
             "fstar_slope": {k: f.to_dict() for k, f in fa.slope.items()} if fa else None,
+            "same_distribution": fa.same_distribution.to_dict() if fa else None,
             "runs": self.runs.to_dict(orient="records"),
         })
 
