@@ -57,7 +57,7 @@ def main(out, *names, workers=None):
         configs = [run_config(v, s, **kw) for v in V0 for s in SEEDS]
         print(f"=== {name}: {len(configs)} runs into {Path(out) / name}", flush=True)
         m = execute(configs, out=Path(out) / name, settings=settings_of(configs[0]),
-                    workers=workers, progress=False)
+                    workers=workers, threads=1 if workers else None, progress=False)
         print(f"=== {name}: {m['counts']}", flush=True)
 
 
@@ -100,7 +100,7 @@ if __name__ == "__main__":
     args = sys.argv[1:]
     if args[0] == "table":
         table(*args[1:])
-    elif args[0] == "--workers":  # --workers N OUT NAME ...: runs at a time
+    elif args[0] == "--workers":  # --workers N OUT NAME ...: runs at a time, one thread each
         main(*args[2:], workers=int(args[1]))
     else:
         main(*args)
