@@ -61,39 +61,54 @@ def main(out, *names, workers=None):
         print(f"=== {name}: {m['counts']}", flush=True)
 
 
-def table(out, baseline):
-    import numpy as np
+def _runs(folder):
+    """Per-run fits (no force distributions: with symmetric damping the grains attract while
+    they separate, and P(F) of magnitudes does not exist) of the seeds and speeds here."""
+    import pandas as pd
 
-    from compare import analyse_sweep
+    from compare import load_inputs
+    from compare.analysis import analyse_run
+    from granimpact.formats import sweep_runs
+
+    paths = [p for e, p in sweep_runs(folder) if e["seed"] in SEEDS
+             and round(e["v0_m_s"], 3) in V0]
+    rows = []
+    for run in load_inputs(paths):
+        r = analyse_run(run, force_laws=False)
+        v0 = run.v0_m_s
+        rows.append({"v0_m_s": v0, "a_m_s2": r.penetration.decel_m_s2,
+                     "alpha_s_per_cm": r.penetration.decel_m_s2 / (v0 * 9.81) / 100,
+                     "t_stop_s": r.stopping.get("t_stop_s"),
+                     "mean_force_N": r.mean_force.get("F_N"),
+                     "bed_height_m": run.meta["bed_height_m"],
+                     "area_fraction": run.meta["area_fraction"],
+                     "width_m": run.meta["container_width_m"]})
+    return pd.DataFrame(rows).sort_values("v0_m_s")
+
+
+def table(out, baseline):
     from compare.fits import fit_alpha
 
-    def rows(ens):
-        r = ens.runs
-        return r[r["seed"].isin(SEEDS) & r["v0_m_s"].round(3).isin(V0)]
-
-    def line(name, r, meta):
+    def line(name, r):
         fit = fit_alpha(r["v0_m_s"], r["a_m_s2"])
         per = "  ".join(f"{v:.2f}: {a:.5f}" for v, a in zip(r["v0_m_s"], r["alpha_s_per_cm"]))
         f238 = r.loc[r["v0_m_s"].round(2) == 2.38, "mean_force_N"]
         stop = "/".join(f"{t:.3f}" for t in r["t_stop_s"])
         print(f"{name:>9}: alpha {fit['alpha_s_per_cm']:.5f} +- "
               f"{fit.err('alpha_s_per_cm'):.5f} s/cm ({fit.n} runs); a/(v0 g) {per}; stop "
-              f"{stop} s; F(2.38) {float(f238.mean()) if len(f238) else np.nan:.3f} N; {meta}")
+              f"{stop} s; F(2.38) {float(f238.mean()):.3f} N; bed "
+              f"{r['bed_height_m'].iloc[0] * 100:.1f} cm, phi {r['area_fraction'].iloc[0]:.3f}, "
+              f"width {r['width_m'].iloc[0] * 100:.1f} cm", flush=True)
 
-    base = analyse_sweep(baseline, force_laws=False, progress=False)
-    b0 = base.comparison.runs[0].run.meta
-    line("baseline", rows(base).sort_values("v0_m_s"),
-         f"bed {b0['bed_height_m'] * 100:.1f} cm, phi {b0['area_fraction']:.3f}")
+    line("baseline", _runs(baseline))
     for name in EXPERIMENTS:
         folder = Path(out) / name
-        if not (folder / "sweep.json").exists():
-            print(f"{name:>9}: not run")
+        from granimpact.formats import sweep_runs
+
+        if not (folder / "sweep.json").exists() or not sweep_runs(folder):
+            print(f"{name:>9}: not run (yet)")
             continue
-        ens = analyse_sweep(folder, force_laws=False, progress=False)
-        m = ens.comparison.runs[0].run.meta
-        line(name, rows(ens).sort_values("v0_m_s"),
-             f"bed {m['bed_height_m'] * 100:.1f} cm, phi {m['area_fraction']:.3f}, width "
-             f"{m['container_width_m'] * 100:.1f} cm")
+        line(name, _runs(folder))
 
 
 if __name__ == "__main__":
