@@ -127,7 +127,7 @@ class Ensemble:
             same = fa.same_distribution
             g5 = fa.fig5_group()
             n5 = len(fa.groups[g5].runs) if g5 is not None else 0
-            rows.append(_row("same_distribution", f"P(F) at {same.name}, {g5 * 100:.0f} cm/s "
+            rows.append(_row("same_distribution", f"{same.name}, {g5 * 100:.0f} cm/s "
                              "(time invariant?)", (None, None), same.stats.get("ks_p")
                              if same else math.nan, math.nan, n5,
                              note=(("same distribution" if same.stats["same"] else
