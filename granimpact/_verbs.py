@@ -294,7 +294,12 @@ def _register_sweep(sub) -> None:
                           "skips its finished runs.")
     add_options(p, sweep.sweep, "--v0", "--runs", "--out", "--profile", "--preset",
                 "--duration", "--dt", "--seed", "--snapshots", "--force-new", "--no-progress",
-                "--json", required=("--out",), lists=("--v0",))
+                "--json", required=("--out",), lists=("--v0",),
+                helps={"--out": "sweep folder for sweep.json, events.jsonl and runs/ (resumed "
+                                "if it holds the same sweep)",
+                       "--v0": "impact speeds, m/s, downward",
+                       "--seed": "seed of the first run's bed (the runs use seed, seed + 1, "
+                                 "...)"})
     add_options(p, sweep.sweep, *_CONTACT, "--damping", "--tangential",
                 group="contact law (default: the preset's)")
     add_options(p, sweep.sweep, "--scheduler", "--workers", "--threads", group="where it runs")
@@ -309,7 +314,9 @@ def _register_sweep(sub) -> None:
     p.add_argument("sweep_dir", nargs="?", metavar="SWEEP_DIR",
                    help="a sweep folder (granimpact sweep --out); not with --run")
     add_options(p, sweep.reproduce, "--out", "--run", "--profile", "--scheduler", "--workers",
-                "--threads", "--no-progress", "--json", required=("--out",))
+                "--threads", "--no-progress", "--json", required=("--out",),
+                helps={"--out": "folder for index.html, ensemble.json, runs.csv and figures/ "
+                                "(and sweep/ with --run)"})
     p.set_defaults(func=_reproduce)
 
 
