@@ -34,10 +34,10 @@ from scipy import stats
 
 from compare import fits
 from compare.analysis import PAPER, Comparison, analyse
+from granimpact import constants as C
 from granimpact.errors import InputError
 from granimpact.formats import read_sweep, sweep_runs, to_jsonable, tool_version
 
-G_M_S2 = fits.G_M_S2
 TARGET_REL_ERR = 0.05
 """The relative error of alpha the sweep is asked how many runs it needs for."""
 
@@ -197,12 +197,12 @@ def _run_rows(comp: Comparison, entries: dict) -> pd.DataFrame:
         rows.append({
             "name": r.name, "v0_m_s": v0, "seed": m.get("seed"), "key": sweep.get("key"),
             "a_m_s2": pen.decel_m_s2, "a_err_m_s2": pen.decel_err_m_s2,
-            "alpha_s_per_cm": pen.decel_m_s2 / (v0 * G_M_S2) / 100 if v0 > 0 else math.nan,
+            "alpha_s_per_cm": pen.decel_m_s2 / (v0 * C.G_M_S2) / 100 if v0 > 0 else math.nan,
             "t_stop_s": r.stopping.get("t_stop_s"), "depth_m": r.stopping.get("depth_m"),
             "final_depth_m": (r.stopping.stats.get("final_depth_m", math.nan)
                               if r.stopping else float(r.run.trajectory.data["y_m"].iloc[-1])),
             "beta": r.spectrum["whittle"].get("beta"),
-            "mean_force_N": f, "net_force_N": f - mass * G_M_S2,
+            "mean_force_N": f, "net_force_N": f - mass * C.G_M_S2,
             "flat_p": fl.stats.get("p_value", math.nan) if fl else math.nan,
             "relative_change": fl.get("relative_change"),
             "wall_s": entries.get(sweep.get("key"), {}).get("wall_s"),

@@ -783,10 +783,13 @@ def sweep(v0_m_s=FROM_PROFILE, *, out, runs=FROM_PROFILE, profile: str = "quick"
 
     Examples
     --------
-    >>> m = sweep("1.0,2.0", runs=2, preset="tiny", duration_s=0.05,
-    ...           out="s", progress=False)                               # doctest: +SKIP
-    >>> m["counts"]["finished"]                                          # doctest: +SKIP
-    4
+    Each run of a sweep is a plain configuration, named by its key:
+
+    >>> cfg = run_config(1.12, 0, preset="tiny", duration_s=0.05)
+    >>> cfg["v0_m_s"], cfg["seed"], cfg["snapshot_times_s"]
+    (1.12, 0, [0.02, 0.05])
+    >>> run_key(cfg) == run_key(run_config(1.12, 0, preset="tiny", duration_s=0.05))
+    True
     """
     prof = get_profile(profile)
     if scheduler:

@@ -8,7 +8,7 @@ A preset is a named set of configurations (:data:`PRESETS`), not a code path.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 
 from granimpact import constants as C
 from granimpact import validation as V
@@ -266,6 +266,10 @@ class Preset:
     projectile: ProjectileConfig = field(default_factory=ProjectileConfig)
     settle: SettleConfig = field(default_factory=SettleConfig)
     description: str = ""
+
+    def to_dict(self) -> dict:
+        """The preset as plain data (what a sweep's task carries and its key hashes)."""
+        return asdict(self)
 
     def __post_init__(self):
         for name, kind in (("model", ContactModel), ("bed", BedConfig),

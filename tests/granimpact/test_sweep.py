@@ -241,7 +241,7 @@ def test_a_run_that_keeps_failing_is_recorded_and_the_others_finish(tmp_path):
     m = S.execute([good, bad], out=tmp_path / "s", progress=False)
     states = {e["v0_m_s"]: e for e in m["runs"]}
     assert states[1.0]["state"] == "finished"
-    assert states[-1.0]["state"] == "failed" and "`v0` must be >= 0" in states[-1.0]["error"]
+    assert states[-1.0]["state"] == "failed" and "`v0_m_s` must be >= 0" in states[-1.0]["error"]
     assert m["counts"] == {"pending": 0, "running": 0, "finished": 1, "failed": 1}
     failed = [e for e in _events(tmp_path / "s") if e["event"] == "failed"]
     assert [e["key"] for e in failed] == [states[-1.0]["key"]]

@@ -185,7 +185,8 @@ def test_engine_and_runs_reject_a_string_for_a_number(tmp_path):
                       (prepare_preset_bed, ("preset", "out", "cache", "progress"))):
         for name in _numeric(fn, other=other):
             _rejects(fn, name, **{name: "abc"}, progress=False)
-    for name in _numeric(run_drop, extra=("v0_m_s", "snapshot_times_s", "contact_windows_s"),
+    for name in _numeric(run_drop, extra=("v0_m_s", "snapshot_times_s", "contact_windows_s",
+                                          "k_N_per_m", "gamma_n_per_s", "gamma_s_per_s", "mu"),
                          other=("out", "preset", "damping", "tangential", "bed", "progress",
                                 "cache")):
         args = {"v0_m_s": 1.0, "preset": "tiny", "progress": False}
