@@ -39,9 +39,12 @@ def _track(args) -> int:
             print(f"granimpact track: warning: {w}", file=sys.stderr)
         if r.ok:
             m = r.trajectory.meta
+            flagged = f", {m['flagged_frames']} flagged" if m.get("flagged_frames") else ""
             print(f"{r.name}: v0 = {m['v0_m_s']:.4f} +- {m['v0_err_m_s']:.4f} m/s, "
                   f"impact at frame {m['impact_frame']:.2f}, g_fit = {m['g_fit_m_s2']:.2f} "
-                  f"m/s^2, {m['frames_found']}/{m['frames_read']} frames tracked")
+                  f"m/s^2, {m['frames_found']}/{m['frames_read']} frames tracked{flagged}; "
+                  f"{m['surface_found']}; gravity {m['rotation']['angle_deg']:+.2f} deg from "
+                  f"the image's vertical ({m['rotation']['source']})")
         else:
             failed.append(r)
     if failed:
@@ -62,15 +65,25 @@ def _register_track(sub) -> None:
     import tracking
 
     p = _verb(sub, "track", help="track the projectile in high-speed footage",
-              description="Track the projectile in each VIDEO (AVI, MP4, MOV, or a folder of "
-                          "numbered TIFF/PNG frames) and write OUT/<stem>.csv and "
+              description="Track the projectile in each VIDEO (a Photron .mraw/.cih/.cihx or "
+                          "Phantom .cine file, an AVI, MP4 or MOV, a folder of numbered "
+                          "TIFF/PNG frames or a TIFF stack) and write OUT/<stem>.csv and "
                           "OUT/<stem>.json: y(t) of the projectile's bottom below the initial "
-                          "bed surface, t = 0 at impact, v0 and the fitted g.")
-    p.add_argument("videos", nargs="+", metavar="VIDEO", help="video files or frame folders")
-    add_options(p, tracking.track_videos, "--fps", "--out", "--diameter-cm", "--px-per-cm",
+                          "bed surface along gravity, t = 0 at impact, v0 and the fitted g. "
+                          "A trajectory that fails its checks is not written: the positions, "
+                          "the reason and a picture of the failing frames are, and the "
+                          "status is 2.")
+    p.add_argument("videos", nargs="+", metavar="VIDEO",
+                   help="camera files, videos or frame folders")
+    targets = (tracking.track_videos, tracking.TrackOptions)
+    add_options(p, targets, "--fps", "--out", "--diameter-cm", "--px-per-cm",
                 "--surface-y-px", "--polarity", "--savgol-window", "--overlay", "--workers",
                 "--no-progress", "--json",
-                helps={"--out": "folder for <stem>.csv, <stem>.json and manifest.json"})
+                helps={"--out": "folder for <stem>.csv, <stem>.json and manifest.json (or, "
+                                "when no trajectory can be trusted, <stem>.positions.csv, "
+                                "<stem>.failed.json and <stem>.failing.png)"})
+    add_options(p, targets, "--start-frame", "--start-xy", "--roi", "--rotation-deg",
+                group="when the automatic start fails")
     p.set_defaults(func=_track)
 
 

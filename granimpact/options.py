@@ -66,6 +66,16 @@ def _pair(text: str):
     return v
 
 
+def _numbers(n: int, shape: str):
+    def parse(text: str):
+        v = _number_list()(text)
+        if len(v) != n:
+            raise argparse.ArgumentTypeError(f"expected {n} comma-separated numbers {shape}, "
+                                             f"got {text!r}")
+        return v
+    return parse
+
+
 def _time_or_data(text: str):
     """A time in s, or ``data`` (detect it from the trajectory)."""
     if text.strip().lower() == "data":
@@ -184,8 +194,9 @@ VOCABULARY: dict[str, Option] = _opts(
     Option("--width", "width_px", "frame width, px", int, metavar="PX"),
     Option("--height", "height_px", "frame height, px", int, metavar="PX"),
     # ----------------------------------------------------------- tracking
-    Option("--fps", "fps", "the camera's recording rate, frames/s (a high-speed camera's "
-           "video file usually gives its playback rate instead)", float, metavar="FPS"),
+    Option("--fps", "fps", "the camera's recording rate, frames/s (default: the rate a "
+           "camera file (MRAW, CINE) holds; a video file's rate is its playback rate and is "
+           "never used; given with a camera file, it must agree)", float, metavar="FPS"),
     Option("--diameter-cm", "diameter_m", "projectile diameter, cm", float, metavar="CM",
            to_python=_scaled(0.01), from_python=_scaled(100.0)),
     Option("--surface-y-px", "surface_y_px", "image row of the initial bed surface, px "
@@ -198,6 +209,16 @@ VOCABULARY: dict[str, Option] = _opts(
            None, switch=True),
     Option("--workers", "workers", "videos tracked, or runs simulated, in parallel (a "
            "sweep's default: one per core, docs/benchmarks.md)", int, metavar="N"),
+    Option("--start-frame", "start_frame", "frame to start in, with --start-xy (default: "
+           "the first)", int, metavar="N"),
+    Option("--start-xy", "start_xy", "where the projectile's centre is in --start-frame, "
+           "X,Y in px (default: found automatically)", _numbers(2, "X,Y"), metavar="X,Y"),
+    Option("--roi", "roi", "region to look for the projectile and the surface in, "
+           "X0,Y0,X1,Y1 in px (default: the whole frame)", _numbers(4, "X0,Y0,X1,Y1"),
+           metavar="X0,Y0,X1,Y1"),
+    Option("--rotation-deg", "rotation_deg", "gravity's angle in the image, degrees, "
+           "positive when it points right of the image's down (default: measured from the "
+           "free fall)", float, metavar="DEG"),
     # ----------------------------------------------------------- analysis
     Option("--impact-end", "impact_end_s", "end of the impact regime, s, or 'data' to "
            "detect it", _time_or_data, metavar="S|data"),

@@ -3,8 +3,9 @@
 A run recorded with ``frame_interval_s`` keeps every grain's position at each
 frame (``frames.npz`` in the run folder). :func:`render_footage` draws them
 as the experiment looks (paper Fig. 1): a light backdrop, black large
-cylinders, grey small ones and a dark projectile, anti-aliased at sub-pixel
-precision, and writes a video the tracker reads like a camera's.
+cylinders, grey small ones and a dark projectile, anti-aliased exactly at
+sub-pixel precision (:mod:`granimpact.drawing`, shared with the tracker's
+renderer), and writes a video the tracker reads like a camera's.
 
 Before impact nothing but free fall happens: the bed is at rest and the
 projectile falls at v0 - g t, which velocity Verlet integrates exactly. The
@@ -21,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from granimpact import validation as V
+from granimpact.drawing import draw_disk, draw_disks
 from granimpact.errors import InputError
 from granimpact.formats import Run, atomic_path, read_run, write_json
 
@@ -107,8 +109,6 @@ def render_footage(run, out, *, px_per_cm: float = 12.0, pre_impact_s: float = 0
     r = fr["r_m"]
     large = r > 0.5 * (r.min() + r.max()) if r.max() > r.min() else np.zeros(r.size, bool)
     rp = float(meta["projectile_radius_m"])
-    shift = 4  # sub-pixel bits of cv2.circle
-    k = 1 << shift
     out = Path(out)
     truth = []
     bar = None
@@ -125,17 +125,12 @@ def render_footage(run, out, *, px_per_cm: float = 12.0, pre_impact_s: float = 0
             for f, tf in enumerate(times):
                 row = i0 if f < n_pre else i0 + f - n_pre
                 gx, gy = to_px(fr["x_m"][row].astype(float), fr["y_m"][row].astype(float))
-                img = np.full((h_px, w_px), LEVELS[0], np.uint8)
-                rr = r * scale
-                vis = (gx + rr > 0) & (gx - rr < w_px) & (gy + rr > 0) & (gy - rr < h_px)
-                for j in np.flatnonzero(vis):
-                    cv2.circle(img, (int(round(gx[j] * k)), int(round(gy[j] * k))),
-                               int(round(rr[j] * k)), LEVELS[2] if large[j] else LEVELS[1],
-                               -1, cv2.LINE_AA, shift)
+                img = np.full((h_px, w_px), LEVELS[0], np.float32)
+                draw_disks(img, np.column_stack([gx, gy]), r * scale,
+                           np.where(large, LEVELS[2], LEVELS[1]))
                 px, py = to_px(proj_x[f], proj_y[f])
-                cv2.circle(img, (int(round(px * k)), int(round(py * k))),
-                           int(round(rp * scale * k)), LEVELS[3], -1, cv2.LINE_AA, shift)
-                vw.write(img)
+                draw_disk(img, px, py, rp * scale, LEVELS[3])
+                vw.write(np.clip(np.rint(img), 0, 255).astype(np.uint8))
                 truth.append((f, float(tf), px, py))
                 if bar is not None:
                     bar.update()

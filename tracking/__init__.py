@@ -1,48 +1,61 @@
 """tracking: the projectile's trajectory y(t) from high-speed footage.
 
-Footage (AVI, MP4, MOV, or folders of numbered TIFF/PNG frames) is decoded in
-order with OpenCV; in each frame the projectile is found by template matching
-in a window predicted from the previous frames and its centre refined to a
-fraction of a pixel with trackpy's centre of mass on a coverage map. The
-scale comes from the projectile's known diameter, the initial bed surface from
-the first frame; a free-fall fit before impact gives the impact time, v0 and
-a check on g. The result is a trajectory in the schema of
-:mod:`granimpact.formats` (``y_m``: depth of the projectile's bottom below the
-initial surface, down positive, ``t_s = 0`` at impact), as in Pica Ciamarra
-et al., PRL 92, 194301 (2004).
+Footage (the cameras' own Photron MRAW and Phantom CINE files, which hold the
+recording rate and 12-bit frames; AVI, MP4, MOV; folders or stacks of 8- or
+16-bit TIFF/PNG frames) is read in order; in each frame the projectile is
+found by its appearance, learned from the free-fall frames, in a window
+predicted from the previous frames, and its centre refined to a fraction of a
+pixel with trackpy's centre of mass on a coverage map. The scale comes from
+the projectile's known diameter, the initial bed surface (row, tilt) from the
+first frame's texture, gravity's direction in the image from the free fall;
+a free-fall fit before impact gives the impact time, v0 and a check on g.
+Every trajectory passes consistency checks before it is written. The result
+is a trajectory in the schema of :mod:`granimpact.formats` (``y_m``: depth
+of the projectile's bottom below the initial surface along gravity, down
+positive, ``t_s = 0`` at impact), as in Pica Ciamarra et al., PRL 92, 194301
+(2004).
 
-Example
--------
+Examples
+--------
 >>> import tracking
->>> r = tracking.track_video("sample_data/drop_v238.avi", fps=1000)  # doctest: +SKIP
->>> r.trajectory.data[["t_s", "y_m", "v_m_s"]].head()                 # doctest: +SKIP
+>>> r = tracking.track_video("sample_data/drop_v238.avi", tracking.TrackOptions(fps=1000))
+>>> r.trajectory.data[["t_s", "y_m", "v_m_s"]].shape[1]
+3
 """
 
-from tracking.artificial import DropScene, render_drop, write_frame_folder, write_video
-from tracking.calibrate import Scale, Surface, find_surface, scale_from_radii
-from tracking.detect import Blob, disk_template, find_blob, match_disk
-from tracking.frames import FrameSource, TrackingWarning, open_frames
-from tracking.kinematics import FreeFall, default_savgol_window, fit_free_fall, savgol_derivatives
-from tracking.overlay import write_overlay
-from tracking.refine import Refined, coverage_map, refine_disk
-from tracking.track import (
-    DIAMETER_M,
-    FLAGS,
-    TrackOptions,
-    TrackResult,
-    track_frames,
-    track_video,
-    track_videos,
-    write_result,
+from tracking.artificial import (
+    DropScene,
+    random_scene,
+    render_drop,
+    write_frame_folder,
+    write_video,
 )
+from tracking.batch import track_videos
+from tracking.calibrate import Scale, Surface, find_surface, scale_from_radii
+from tracking.detect import Appearance, Blob, disk_template, find_blob, match_disk, radius_at
+from tracking.frames import FrameSource, TrackingWarning, open_frames
+from tracking.kinematics import (
+    FreeFall,
+    Gravity,
+    default_savgol_window,
+    fit_free_fall,
+    gravity_angle,
+    savgol_derivatives,
+)
+from tracking.options import TrackOptions
+from tracking.overlay import write_failing_frames, write_overlay
+from tracking.refine import Refined, coverage_map, refine_disk
+from tracking.result import FLAGS, TrackResult, write_result
+from tracking.track import track_frames, track_video
 
 __all__ = [
-    "DIAMETER_M",
     "FLAGS",
+    "Appearance",
     "Blob",
     "DropScene",
     "FrameSource",
     "FreeFall",
+    "Gravity",
     "Refined",
     "Scale",
     "Surface",
@@ -55,8 +68,11 @@ __all__ = [
     "find_blob",
     "find_surface",
     "fit_free_fall",
+    "gravity_angle",
     "match_disk",
     "open_frames",
+    "radius_at",
+    "random_scene",
     "refine_disk",
     "render_drop",
     "savgol_derivatives",
@@ -64,6 +80,7 @@ __all__ = [
     "track_frames",
     "track_video",
     "track_videos",
+    "write_failing_frames",
     "write_frame_folder",
     "write_overlay",
     "write_result",

@@ -4,14 +4,17 @@ The scale comes from the projectile itself: its diameter is known (4.46 cm in
 the paper) and its radius in pixels is measured from the area of its coverage
 map in the frames where it falls, fully in view, above the bed
 (:func:`scale_from_radii`), unless the user gives ``px_per_cm``. The initial
-bed surface is found in the first frame (:func:`find_surface`) unless the user
-gives ``surface_y_px``.
+bed surface is found in the first frame by its texture (:func:`find_surface`),
+with its tilt and how sure the finder is, unless the user gives
+``surface_y_px``.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
 
 
@@ -24,18 +27,27 @@ class Surface:
     ok : bool
         False when no surface could be found (``reason`` says why).
     y_px : float
-        Mean height of the top of the bed over the image columns, px from the
-        top (y down).
+        Mean height of the top of the bed over the image columns used, px from
+        the top (y down).
     roughness_px : float
-        Standard deviation of the column tops, px.
+        Standard deviation of the column tops about the fitted line, px.
     n_columns : int
         Columns used.
+    tilt_deg : float
+        Angle of the fitted surface line, degrees (positive: the line goes down
+        to the right, as it does in a camera turned clockwise).
+    x_mean_px : float
+        Mean column of the tops used, px (with ``y_px``, a point of the line).
+    confidence : float
+        Share of the image's columns whose top was found and kept (0 to 1).
+    texture_ratio : float
+        Texture (edge strength) of the bed over that of the backdrop.
     background : float
-        Grey level of the backdrop above the bed.
+        Median grey level of the backdrop just above the bed.
     noise : float
         Noise standard deviation of the backdrop, grey levels.
     threshold : float
-        Difference from the backdrop that counts as grain, grey levels.
+        Difference from the local backdrop that counts as grain, grey levels.
     reason : str
     """
 
@@ -43,6 +55,10 @@ class Surface:
     y_px: float = float("nan")
     roughness_px: float = float("nan")
     n_columns: int = 0
+    tilt_deg: float = 0.0
+    x_mean_px: float = float("nan")
+    confidence: float = 0.0
+    texture_ratio: float = float("nan")
     background: float = float("nan")
     noise: float = float("nan")
     threshold: float = float("nan")
@@ -51,9 +67,25 @@ class Surface:
     def __bool__(self):
         return self.ok
 
+    def row_at(self, x):
+        """Row of the fitted surface line at column ``x``, px."""
+        return self.y_px + math.tan(math.radians(self.tilt_deg)) * (x - self.x_mean_px)
+
+    def describe(self) -> str:
+        """One phrase: what was found."""
+        if not self.ok:
+            return f"no surface ({self.reason})"
+        return (f"surface at row {self.y_px:.1f} px, tilt {self.tilt_deg:+.2f} deg, roughness "
+                f"{self.roughness_px:.1f} px, {100 * self.confidence:.0f}% of the columns")
+
 
 def find_surface(frame, *, exclude_x=None, top_rows=None):
     """Find the bed's initial surface in a frame (backdrop above, grains below).
+
+    Brightness does not enter: the bed is told from the backdrop by its
+    texture (the grains' edges), and each column's top by its difference from
+    the backdrop just above it, so vignetting, a gradient across the frame or
+    flicker move nothing.
 
     Parameters
     ----------
@@ -63,82 +95,129 @@ def find_surface(frame, *, exclude_x=None, top_rows=None):
         Columns ``x0 <= x <= x1`` to leave out (where the projectile is).
     top_rows : int, optional
         Rows at the top of the frame that show only the backdrop (default: the
-        top 8%).
+        top 5%, at least 3).
 
     Returns
     -------
     Surface
+        False with the reason when the frame shows no bed.
 
     Notes
     -----
-    The backdrop level ``B`` is the median of the top rows, the noise their
-    scaled median absolute deviation. Below the surface, pixels differ from
-    ``B`` by the grains' contrast; the threshold is half the 30th percentile of
-    ``|I - B|`` over the bottom fifth of the frame (so that the fainter of two
-    grain tones still counts), and at least five noise deviations. In each
-    column, the top of the bed is the first row where the smoothed
-    ``|I - B|`` exceeds the threshold, interpolated linearly between rows; the
-    surface is the mean of the column tops after rejecting outliers (the
-    projectile, ejecta) beyond four median absolute deviations.
+    1. Texture: the 70th percentile over columns of the gradient magnitude
+       (Sobel, after a Gaussian of 1 px) in each row. The backdrop's level is
+       its median over the top rows, the bed's the 90th percentile over all
+       rows; a bed must stand out by a factor of 3. The coarse surface row is
+       the first below which the texture stays above half-way between the
+       two.
+    2. Each column's backdrop level is the median of the 20 rows ending 6 px
+       above the coarse row (then a running median over 15 columns, which
+       removes a projectile or an ejected grain). A pixel belongs to the bed
+       when it differs from its column's backdrop by more than six noise
+       deviations of the smoothed backdrop (and at least 4 grey levels, and
+       15% of the bed's strong contrasts).
+    3. In each column the top is where the profile crosses half-way between
+       the backdrop and the first grain it meets (whatever that grain's tone),
+       interpolated between rows. Tops far above the median (the projectile,
+       ejecta) are dropped; a straight line fitted to the rest gives the tilt,
+       their mean the surface row.
     """
-    import cv2
-
     h, w = frame.shape
     if top_rows is None:
-        top_rows = max(3, int(0.08 * h))
-    sm = cv2.GaussianBlur(frame, (0, 0), 1.0)
-    background = float(np.median(sm[:top_rows]))
-    noise = 1.4826 * float(np.median(np.abs(frame[:top_rows] - background)))
-    d = np.abs(sm - background)
-    bottom = d[int(0.8 * h):]
-    p30 = float(np.percentile(bottom, 30))
-    thresh = max(0.5 * p30, 5.0 * noise / 2.0 + 1e-6, 4.0)
-    if np.percentile(bottom, 60) < 2 * thresh or p30 <= 2 * max(noise, 1.0):
-        return Surface(
-            ok=False, background=background, noise=noise, threshold=thresh,
-            reason="the bottom of the frame does not look like a bed of grains (no contrast "
-                   "with the backdrop at the top); pass --surface-y-px",
-        )
-    if thresh < 8.0 * noise:
-        # noisy footage: decide on a lightly smoothed image (the edge is still located
-        # on it, with a small upward bias in the dips between grains)
-        d = np.abs(cv2.GaussianBlur(frame, (0, 0), 0.7) - background)
-    else:
-        d = np.abs(frame - background)
-    above = d > thresh
-    above[:top_rows] = False
-    any_col = above.any(axis=0)
-    first = np.argmax(above, axis=0)
-    cols = np.flatnonzero(any_col & (first > 0) & (first < h - 3))
+        top_rows = max(3, int(0.05 * h))
+    cols = np.arange(w)
+    keep_cols = np.ones(w, bool)
     if exclude_x is not None:
-        x0, x1 = exclude_x
-        cols = cols[(cols < x0) | (cols > x1)]
-    if len(cols) < 0.3 * w:
-        return Surface(ok=False, background=background, noise=noise, threshold=thresh,
-                       reason="too few image columns show the bed's top; pass --surface-y-px")
-    fr = first[cols]
-    # the edge is where the column's profile is half-way between the backdrop and the
-    # grain it meets (whatever that grain's tone), interpolated between rows
-    level = np.maximum(d[fr, cols], np.maximum(d[fr + 1, cols], d[fr + 2, cols]))
-    half = 0.5 * level
+        keep_cols &= (cols < exclude_x[0]) | (cols > exclude_x[1])
+    sm = cv2.GaussianBlur(frame, (0, 0), 1.0)
+    gmag = np.abs(cv2.Sobel(sm, cv2.CV_32F, 1, 0, ksize=3)) + np.abs(
+        cv2.Sobel(sm, cv2.CV_32F, 0, 1, ksize=3))
+    sub = gmag[:, keep_cols][:, ::2]
+
+    def fail(reason, **kw):
+        return Surface(ok=False, reason=reason, **kw)
+
+    if sub.shape[1] < 0.3 * w / 2:
+        return fail("too few image columns left to find the bed's top; pass --surface-y-px")
+    texture = np.percentile(sub, 70, axis=1)
+    texture = np.convolve(texture, np.ones(5) / 5, mode="same")
+    t_back = float(np.median(texture[:top_rows]))
+    t_bed = float(np.percentile(texture[top_rows:], 90))
+    ratio = t_bed / max(t_back, 1e-3)
+    if ratio < 3.0:
+        return fail("the frame shows no bed of grains: no part of it has much more texture "
+                    f"than the top rows (ratio {ratio:.1f}); pass --surface-y-px",
+                    texture_ratio=ratio)
+    level = t_back + 0.5 * (t_bed - t_back)
+    above = texture > level
+    run = above[top_rows:-2] & above[top_rows + 1:-1] & above[top_rows + 2:]
+    if not run.any():
+        return fail("no row where the bed's texture begins; pass --surface-y-px",
+                    texture_ratio=ratio)
+    y_c = int(np.argmax(run)) + top_rows
+    b1 = y_c - 6
+    b0 = max(0, b1 - 20)
+    if b1 - b0 < 3:
+        return fail(f"the bed's texture begins at row {y_c}, too near the top to see the "
+                    "backdrop above it; pass --surface-y-px", texture_ratio=ratio)
+    back = np.median(sm[b0:b1], axis=0).astype(np.float32)
+    back = cv2.medianBlur(back.reshape(1, -1), 5).ravel()
+    back = _running_median(back, 15)
+    d = np.abs(sm - back[None, :])
+    band = d[b0:b1, keep_cols]
+    noise = 1.4826 * float(np.median(np.abs(band - np.median(band))))
+    raw_noise = 1.4826 * float(np.median(np.abs(np.diff(frame[b0:b1], axis=1)))) / np.sqrt(2)
+    below = d[y_c:min(h, y_c + max(10, int(0.1 * h))), keep_cols]
+    thresh = max(6.0 * noise, 4.0, 0.15 * float(np.percentile(below, 90)))
+    start = max(b0, y_c - 25)
+    hit = d[start:] > thresh
+    any_col = hit.any(axis=0)
+    first = np.argmax(hit, axis=0) + start
+    use = np.flatnonzero(any_col & keep_cols & (first > start) & (first < h - 3))
+    if len(use) < 0.3 * w:
+        return fail("too few image columns show the bed's top; pass --surface-y-px",
+                    texture_ratio=ratio, noise=raw_noise, threshold=thresh)
+    fr = first[use]
+    lev = np.maximum(d[fr, use], np.maximum(d[fr + 1, use], d[fr + 2, use]))
+    half = 0.5 * lev
     row = fr.copy()
-    # step up while the pixel above is still beyond the half level
-    for _ in range(3):
-        up = (row > top_rows) & (d[row - 1, cols] > half)
+    for _ in range(3):  # step up while the pixel above is still beyond the half level
+        up = (row > start) & (d[row - 1, use] > half)
         row = np.where(up, row - 1, row)
-    d1 = d[row, cols]
-    d0 = d[row - 1, cols]
+    d1 = d[row, use]
+    d0 = d[row - 1, use]
     frac = np.clip((half - d0) / np.maximum(d1 - d0, 1e-6), 0.0, 1.0)
     tops = row - 1 + frac
-    # the projectile or an ejected grain sits above the bed: drop columns far above the
-    # median (the dips between grains are part of the surface and stay)
+    xs = use.astype(float)
     med = float(np.median(tops))
     mad = 1.4826 * float(np.median(np.abs(tops - med)))
     keep = tops >= med - max(6 * mad, 3.0)
-    tops = tops[keep]
-    return Surface(ok=True, y_px=float(tops.mean()), roughness_px=float(tops.std()),
-                   n_columns=int(len(tops)), background=background, noise=noise,
-                   threshold=thresh)
+    tops, xs = tops[keep], xs[keep]
+    slope, icpt = np.polyfit(xs - xs.mean(), tops, 1)
+    resid = tops - (icpt + slope * (xs - xs.mean()))
+    return Surface(ok=True, y_px=float(tops.mean()), roughness_px=float(resid.std()),
+                   n_columns=int(len(tops)), tilt_deg=float(np.degrees(np.arctan(slope))),
+                   x_mean_px=float(xs.mean()), confidence=float(len(tops)) / w,
+                   texture_ratio=ratio, background=float(np.median(back)),
+                   noise=raw_noise, threshold=thresh)
+
+
+def _running_median(v, k):
+    """Running median of a 1-D array over ``k`` (odd) samples, edges by reflection."""
+    half = k // 2
+    p = np.pad(v, half, mode="reflect")
+    win = np.lib.stride_tricks.sliding_window_view(p, k)
+    return np.median(win, axis=1).astype(np.float32)
+
+
+def given_surface(frame, y_px) -> Surface:
+    """The surface a person gave as an image row (level in the image)."""
+    h, w = frame.shape
+    top = frame[:max(3, int(0.05 * h))]
+    noise = 1.4826 * float(np.median(np.abs(np.diff(top, axis=1)))) / np.sqrt(2)
+    return Surface(ok=True, y_px=float(y_px), roughness_px=0.0, n_columns=0, tilt_deg=0.0,
+                   x_mean_px=(w - 1) / 2.0, confidence=1.0, background=float(np.median(top)),
+                   noise=noise, reason="given")
 
 
 @dataclass(frozen=True)

@@ -1,25 +1,35 @@
 """Coarse detection: where, to a pixel or two, the projectile is.
 
-Two detectors, both cheap:
+Detection goes by what the projectile looks like in this video, not by
+whether it is darker or brighter than everything else:
 
-- :func:`find_blob` looks for the projectile in the plain region above the
-  bed (before it has reached the grains) by background subtraction: the
-  largest round connected region that differs from the backdrop. It gives a
-  first position, a first radius (half the horizontal extent, which motion
-  blur does not stretch) and the polarity (dark or bright projectile) without
-  knowing the scale.
-- :func:`match_disk` is normalised cross-correlation (``cv2.matchTemplate``,
-  ``TM_CCOEFF_NORMED``) with a disk of the expected radius inside a dark or
-  bright ring, over a search window predicted from the previous frames (or the
-  whole frame, to find the projectile again).
+- :func:`find_blob` finds it in the region above the bed (before it reaches
+  the grains) as the largest round region that differs from a smooth model
+  of the backdrop (a cubic surface fitted with outliers rejected, so that
+  vignetting, gradients and flicker leave no trace). It gives a first
+  position, a first radius (half the horizontal extent, which motion blur
+  does not stretch) and the sign of its contrast, without knowing the scale.
+- :class:`Appearance` is the projectile's own image, learned from the
+  free-fall frames (markers, highlights and blur included), followed by a
+  masked sum of squared differences over the disk's interior only
+  (``cv2.matchTemplate``, ``TM_SQDIFF`` with a mask) in a window predicted
+  from the previous frames. The interior is the projectile's; what surrounds
+  it (backdrop, grains, ejecta, the open crater) changes after impact and
+  is not part of the match, and a grey level between the backdrop's and the
+  grains' is as good as any other.
+- :func:`radius_at` measures the radius of a disk a person points at.
+- :func:`match_disk` (normalised cross-correlation with a dark or bright
+  disk) is kept for a projectile of known sign.
 
 The sub-pixel centre comes afterwards from :mod:`tracking.refine`.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
 
 
@@ -46,75 +56,239 @@ class Blob:
     contrast: float
 
 
-def find_blob(frame, *, background, bottom_row, min_radius=5.0, noise=None):
-    """Find a round region that differs from a plain backdrop, above ``bottom_row``.
+def backdrop_model(region, *, degree=3, step=None):
+    """A smooth model of a plain backdrop, outliers (the projectile) rejected.
+
+    Parameters
+    ----------
+    region : ndarray, shape (H, W), float32
+        The part of a frame above the bed.
+    degree : int
+        Degree of the polynomial surface in x and y.
+    step : int, optional
+        Sampling step, px (default: about 60 x 80 samples).
+
+    Returns
+    -------
+    model : ndarray, shape (H, W), float32
+    noise : float
+        Standard deviation of the residual, grey levels.
+    """
+    h, w = region.shape
+    sy = step or max(1, h // 60)
+    sx = step or max(1, w // 80)
+    ys = np.arange(0, h, sy, dtype=np.float64)
+    xs = np.arange(0, w, sx, dtype=np.float64)
+    v = region[::sy, ::sx].astype(np.float64).ravel()
+    u = (xs / max(w - 1, 1)) * 2 - 1
+    t = (ys / max(h - 1, 1)) * 2 - 1
+    powers = [(i, j) for i in range(degree + 1) for j in range(degree + 1 - i)]
+    uu, tt = np.meshgrid(u, t)
+    A = np.column_stack([(uu**i * tt**j).ravel() for i, j in powers])
+    keep = np.ones(len(v), bool)
+    coef = np.zeros(len(powers))
+    sigma = 0.0
+    for _ in range(4):
+        if keep.sum() < len(powers) * 3:
+            break
+        coef, *_ = np.linalg.lstsq(A[keep], v[keep], rcond=None)
+        res = v - A @ coef
+        sigma = 1.4826 * float(np.median(np.abs(res[keep])))
+        keep = np.abs(res) < max(3.0 * sigma, 2.0)
+    uf = (np.arange(w) / max(w - 1, 1)) * 2 - 1
+    tf = (np.arange(h) / max(h - 1, 1)) * 2 - 1
+    model = np.zeros((h, w), np.float64)
+    for c, (i, j) in zip(coef, powers, strict=False):
+        model += c * np.outer(tf**j, uf**i)
+    return model.astype(np.float32), sigma
+
+
+def find_blob(frame, *, bottom_row, min_radius=5.0, polarity=0, max_radius=None):
+    """Find a round region that differs from the backdrop, above ``bottom_row``.
 
     Parameters
     ----------
     frame : ndarray, shape (H, W), float32
-    background : float
-        Backdrop grey level (above the bed).
     bottom_row : int
         Only rows ``0 .. bottom_row - 1`` are searched (the region above the bed).
     min_radius : float
         Smallest radius accepted, px.
-    noise : float, optional
-        Noise standard deviation of the backdrop, grey levels (estimated if None).
+    polarity : {0, -1, 1}
+        0: either sign; -1 (+1): only a region darker (brighter) than the
+        backdrop.
+    max_radius : float, optional
+        Largest radius accepted, px.
 
     Returns
     -------
     Blob or None
         None when no round region is found.
     """
-    import cv2
-
     bottom_row = int(min(bottom_row, frame.shape[0]))
     if bottom_row < 2 * min_radius:
         return None
     top = cv2.GaussianBlur(frame[:bottom_row], (0, 0), 1.0)
-    d = top - np.float32(background)
-    if noise is None:
-        sample = d[::4, ::4]
-        noise = 1.4826 * float(np.median(np.abs(sample - np.median(sample))))
-    thresh = max(6.0 * noise, 12.0)
-    mask = (np.abs(d) > thresh).astype(np.uint8)
-    n, labels, stats, cents = cv2.connectedComponentsWithStats(mask, connectivity=8)
+    model, noise = backdrop_model(top)
+    d = top - model
+    thresh = max(6.0 * noise, 8.0)
+    if polarity:
+        mask = (polarity * d > thresh).astype(np.uint8)
+    else:
+        mask = (np.abs(d) > thresh).astype(np.uint8)
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
     if n <= 1:
         return None
     order = np.argsort(stats[1:, cv2.CC_STAT_AREA])[::-1] + 1
     h, w = frame.shape
-    for lab in order[:3]:
+    for lab in order[:4]:
         x0, y0, bw, bh, area = stats[lab, :5]
         if area < np.pi * min_radius**2:
             return None
         if y0 + bh >= bottom_row:
             continue  # joined to the bed's edge: grains, not the projectile
-        touches_top = y0 == 0
-        touches_side = x0 == 0 or x0 + bw == w
-        if touches_side:
+        if x0 == 0 or x0 + bw == w:
             continue
         r = bw / 2.0
-        if touches_top:
-            # centre must be inside the frame: the visible height exceeds the radius
+        if max_radius is not None and r > max_radius:
+            continue
+        if y0 == 0:
+            # cut by the top edge: the centre must be inside the frame
             if bh < r:
                 continue
             yc = y0 + bh - r
-            full = np.pi * r * r
-            # visible part of a disk whose centre is yc below the top edge
-            seg = _disk_area_below(r, yc + 0.5)
-            ratio = area / max(seg, 1.0)
+            ratio = area / max(_disk_area_below(r, yc + 0.5), 1.0)
         else:
             yc = y0 + bh / 2.0
-            full = np.pi * r * r
-            ratio = area / full
+            ratio = area / (np.pi * r * r)
         if not 0.7 < ratio < 1.35:
             continue
         sel = labels[y0:y0 + bh, x0:x0 + bw] == lab
         contrast = float(np.mean(d[y0:y0 + bh, x0:x0 + bw][sel]))
-        return Blob(x=x0 + bw / 2.0 - 0.5, y=float(yc - 0.5 if not touches_top else yc - 0.5),
-                    radius=float(r), polarity=1 if contrast > 0 else -1,
-                    contrast=abs(contrast))
+        return Blob(x=x0 + bw / 2.0 - 0.5, y=float(yc - 0.5), radius=float(r),
+                    polarity=1 if contrast > 0 else -1, contrast=abs(contrast))
     return None
+
+
+def radius_at(frame, x, y, *, r_max):
+    """Radius of the disk centred near (x, y): the strongest ring edge of its profile, px.
+
+    Parameters
+    ----------
+    frame : ndarray, shape (H, W), float32
+    x, y : float
+        A point near the disk's centre, px.
+    r_max : float
+        Largest radius considered, px.
+
+    Returns
+    -------
+    float
+        NaN when the window lies outside the frame.
+    """
+    h, w = frame.shape
+    m = int(math.ceil(r_max)) + 2
+    x0, x1 = max(int(x) - m, 0), min(int(x) + m + 1, w)
+    y0, y1 = max(int(y) - m, 0), min(int(y) + m + 1, h)
+    if x1 - x0 < 5 or y1 - y0 < 5:
+        return float("nan")
+    win = cv2.GaussianBlur(frame[y0:y1, x0:x1], (0, 0), 1.0)
+    yy, xx = np.mgrid[y0:y1, x0:x1]
+    r = np.hypot(xx - x, yy - y)
+    b = (r * 2).astype(np.intp)
+    n = int(2 * r_max) + 2
+    inside = b < n
+    cnt = np.bincount(b[inside], minlength=n)
+    tot = np.bincount(b[inside], weights=win[inside], minlength=n)
+    prof = tot / np.maximum(cnt, 1)
+    step = np.abs(np.diff(prof))
+    step[:6] = 0.0  # the first 3 px: no edge
+    k = int(np.argmax(step))
+    return (k + 1) / 2.0
+
+
+class Appearance:
+    """The projectile as it looks in this video, and where that look is in a frame.
+
+    Parameters
+    ----------
+    frame : ndarray, shape (H, W), float32
+        A frame in which the disk is fully in view.
+    x, y : float
+        Its refined centre, px.
+    radius : float
+        Its radius, px.
+    contrast : float
+        Typical difference between the projectile and its surroundings, grey
+        levels (the scale of the match quality).
+    gain : float
+        The frame's illumination relative to the reference (flicker).
+
+    Notes
+    -----
+    The template is the frame resampled at the disk's centre
+    (``cv2.getRectSubPix``), weighted by a mask that holds the interior up to
+    1 px inside the edge. :meth:`find` returns the position that minimises the
+    masked squared difference in a window, to a fraction of a pixel (a
+    parabola through the minimum), and the quality
+    ``1 - rms / contrast`` (1: identical). :meth:`learn` blends a newer view
+    in, so a slow change (illumination across the frame, blur, a slight
+    rotation of a marker) is followed.
+    """
+
+    def __init__(self, frame, x, y, radius, *, contrast, gain=1.0):
+        self.radius = float(radius)
+        self.m = int(math.ceil(radius)) + 1
+        n = 2 * self.m + 1
+        off = np.arange(-self.m, self.m + 1, dtype=np.float64)
+        d = np.hypot(off[None, :], off[:, None])
+        self.mask = np.clip(radius - 1.0 - d + 0.5, 0.0, 1.0).astype(np.float32)
+        self.weight = float(self.mask.sum())
+        self.size = (n, n)
+        self.contrast = max(float(contrast), 1.0)
+        self.template = self._patch(frame, x, y) / np.float32(gain)
+
+    def _patch(self, frame, x, y):
+        return cv2.getRectSubPix(frame, self.size, (float(x), float(y)))
+
+    def fits(self, shape, x, y, search):
+        """Whether the search window around (x, y) lies inside a frame of ``shape``."""
+        h, w = shape
+        r = self.m + search + 1
+        return r <= x <= w - 1 - r and r <= y <= h - 1 - r
+
+    def learn(self, frame, x, y, *, gain=1.0, rate=0.2):
+        """Blend the view of the disk at (x, y) into the template."""
+        new = self._patch(frame, x, y) / np.float32(gain)
+        self.template += np.float32(rate) * (new - self.template)
+
+    def find(self, frame, x, y, search, *, gain=1.0):
+        """Best position of the template within ``search`` px of (x, y).
+
+        Returns
+        -------
+        (x, y, quality) : (float, float, float)
+        """
+        ix, iy = int(round(x)), int(round(y))
+        s = int(math.ceil(search))
+        r = self.m + s
+        win = frame[iy - r:iy + r + 1, ix - r:ix + r + 1]
+        tmpl = self.template * np.float32(gain)
+        res = cv2.matchTemplate(win, tmpl, cv2.TM_SQDIFF, mask=self.mask)
+        _, _, (px, py), _ = cv2.minMaxLoc(res)
+        best = float(res[py, px])
+        fx, fy = float(px), float(py)
+        if 0 < px < res.shape[1] - 1:
+            a, b, c = res[py, px - 1], best, res[py, px + 1]
+            den = a - 2 * b + c
+            if den > 0:
+                fx += 0.5 * (a - c) / den
+        if 0 < py < res.shape[0] - 1:
+            a, b, c = res[py - 1, px], best, res[py + 1, px]
+            den = a - 2 * b + c
+            if den > 0:
+                fy += 0.5 * (a - c) / den
+        rms = math.sqrt(max(best, 0.0) / self.weight)
+        return ix - s + fx, iy - s + fy, 1.0 - rms / (self.contrast * gain)
 
 
 def _disk_area_below(r, c):
@@ -180,8 +354,6 @@ def match_disk(frame, template, *, x=None, y=None, search=None):
         its normalised correlation (-1 to 1); ``score`` is NaN when the window
         lies outside the frame.
     """
-    import cv2
-
     m = template.shape[0] // 2
     if x is None:
         ix = iy = 0

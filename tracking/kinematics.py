@@ -19,6 +19,11 @@ after. Then :math:`t = (k - k_0) / f` and
 :math:`v_0 = (c_1 + 2 c_2 k_0) s f`. Uncertainties propagate the fit's
 covariance, the surface's and the scale's.
 
+In a camera turned by an angle :math:`\\theta`, gravity points along
+:math:`\\hat g = (\\sin\\theta, \\cos\\theta)` in the image (x right, y down);
+:func:`gravity_angle` measures it from the free fall and every depth is
+taken along it.
+
 Velocity and acceleration are Savitzky-Golay derivatives (quadratic, window
 an option) of the depth ``y_m``, computed separately before and after the
 impact and over runs of consecutive tracked frames, so that no window spans
@@ -27,11 +32,11 @@ the impact or a gap.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
-
-G_STANDARD = 9.81
+from scipy.signal import savgol_filter
 
 
 @dataclass(frozen=True)
@@ -199,8 +204,6 @@ def savgol_derivatives(t_s, y_m, *, window, split_at=0.0, polyorder=2):
         dy/dt (m/s) and d2y/dt2 (m/s^2); NaN where a run of tracked frames is
         shorter than ``polyorder + 3``.
     """
-    from scipy.signal import savgol_filter
-
     t = np.asarray(t_s, float)
     y = np.asarray(y_m, float)
     v = np.full_like(y, np.nan)
@@ -225,3 +228,103 @@ def savgol_derivatives(t_s, y_m, *, window, split_at=0.0, polyorder=2):
         v[s:e] = savgol_filter(seg, win, polyorder, deriv=1, delta=dt, mode="interp")
         a[s:e] = savgol_filter(seg, win, polyorder, deriv=2, delta=dt, mode="interp")
     return v, a
+
+
+@dataclass(frozen=True)
+class Gravity:
+    """Gravity's direction in the image, measured from the free fall.
+
+    Attributes
+    ----------
+    angle_deg : float
+        The angle used, degrees: gravity's unit vector in the image (x right,
+        y down) is ``(sin, cos)`` of it, so a positive angle means gravity
+        points to the right of the image's down.
+    angle_err_deg : float
+    source : {"acceleration", "path", "given", "none"}
+        Which estimate was used.
+    acceleration_deg, acceleration_err_deg : float
+        From the direction of the fitted acceleration (x and y fitted
+        separately with parabolas).
+    path_deg, path_err_deg : float
+        From the direction of the path (a drop from rest falls along gravity).
+    n_frames : int
+    """
+
+    angle_deg: float
+    angle_err_deg: float
+    source: str
+    acceleration_deg: float = float("nan")
+    acceleration_err_deg: float = float("nan")
+    path_deg: float = float("nan")
+    path_err_deg: float = float("nan")
+    n_frames: int = 0
+
+    def unit(self):
+        """``(sin, cos)`` of the angle: gravity's unit vector in image (x, y)."""
+        a = math.radians(self.angle_deg)
+        return math.sin(a), math.cos(a)
+
+
+def gravity_angle(frames, x_px, y_px, *, min_points=8, acceleration_err_deg=0.25):
+    """Gravity's direction in the image from the free-fall positions.
+
+    Parameters
+    ----------
+    frames : array_like of int
+        Free-fall frames.
+    x_px, y_px : array_like of float
+        Centre in those frames, px.
+    min_points : int
+        Fewest frames to measure anything (else the angle is 0, source "none").
+    acceleration_err_deg : float
+        The acceleration's direction is used when its standard error is below
+        this, degrees; otherwise the path's.
+
+    Returns
+    -------
+    Gravity
+
+    Notes
+    -----
+    The angle is :math:`\\theta = \\operatorname{atan2}(a_x, a_y)`: the
+    projectile accelerates along gravity, so the fitted acceleration's
+    direction is gravity's whatever the launch. Over a short fall it is
+    imprecise; the direction of the path itself is precise, and is gravity's
+    for a projectile released from rest (the usual drop), so it is used then.
+    Both are reported.
+    """
+    k = np.asarray(frames, float)
+    x = np.asarray(x_px, float)
+    y = np.asarray(y_px, float)
+    ok = np.isfinite(x) & np.isfinite(y)
+    k, x, y = k[ok], x[ok], y[ok]
+    if len(k) < min_points or np.ptp(y) < 3.0:
+        return Gravity(0.0, float("nan"), "none", n_frames=int(len(k)))
+    kc = k - k.mean()
+    A = np.column_stack([np.ones_like(kc), kc, kc * kc])
+    cx, rx, *_ = np.linalg.lstsq(A, x, rcond=None)
+    cy, ry, *_ = np.linalg.lstsq(A, y, rcond=None)
+    dof = max(len(k) - 3, 1)
+    inv = np.linalg.inv(A.T @ A)
+    sx = math.sqrt(max(float(rx[0]) if len(rx) else 0.0, 1e-12) / dof * inv[2, 2])
+    sy = math.sqrt(max(float(ry[0]) if len(ry) else 0.0, 1e-12) / dof * inv[2, 2])
+    ax, ay = float(cx[2]), float(cy[2])
+    acc = math.degrees(math.atan2(ax, ay))
+    acc_err = math.degrees(math.hypot(ay * sx, ax * sy) / max(ax * ax + ay * ay, 1e-30))
+    # the path's direction: total least squares through the positions
+    pts = np.column_stack([x - x.mean(), y - y.mean()])
+    _, sv, vt = np.linalg.svd(pts, full_matrices=False)
+    ux, uy = vt[0]
+    if uy < 0:
+        ux, uy = -ux, -uy
+    path = math.degrees(math.atan2(ux, uy))
+    spread = float(sv[1]) / math.sqrt(max(len(k) - 2, 1))
+    length = max(float(np.ptp(pts @ vt[0])), 1e-9)
+    path_err = math.degrees(spread / length * math.sqrt(12.0 / len(k)))
+    if acc_err < acceleration_err_deg:
+        angle, err, source = acc, acc_err, "acceleration"
+    else:
+        angle, err, source = path, path_err, "path"
+    return Gravity(angle, err, source, acceleration_deg=acc, acceleration_err_deg=acc_err,
+                   path_deg=path, path_err_deg=path_err, n_frames=int(len(k)))

@@ -37,6 +37,16 @@ import numpy as np
 
 _TWO_PI = 2.0 * np.pi
 
+_COM = [None]  # trackpy's refine_com_arr, bound on first use (importing trackpy takes ~1 s)
+
+
+def _load_trackpy():
+    """Bind trackpy's centroid once per process, so ``import tracking`` stays light."""
+    from trackpy.refine.center_of_mass import refine_com_arr
+
+    _COM[0] = refine_com_arr
+    return refine_com_arr
+
 
 @dataclass(frozen=True)
 class Refined:
@@ -200,8 +210,7 @@ def refine_disk(frame, x, y, radius, *, blur=0.0, min_contrast=10.0, n_bins=48,
     :func:`trackpy.refine.center_of_mass.refine_com_arr` on the coverage map,
     with a mask that holds the whole edge band.
     """
-    from trackpy.refine.center_of_mass import refine_com_arr
-
+    refine_com_arr = _COM[0] or _load_trackpy()
     h, w = frame.shape
     half = int(np.ceil(radius + blur + 8.0))
     ix, iy = int(round(x)), int(round(y))

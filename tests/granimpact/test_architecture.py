@@ -3,8 +3,8 @@
 - ``tracking`` and ``simulate`` never import each other, nor ``compare``;
 - ``compare`` imports neither producer;
 - all three may import, from ``granimpact``, only its neutral modules: the
-  formats, the constants, the errors and the validators (nothing of the
-  application layer: the command line, the pipeline, sweeps);
+  formats, the constants, the errors, the validators and the disk drawing
+  (nothing of the application layer: the command line, the pipeline, sweeps);
 - the neutral modules import none of the three packages and nothing of the
   application layer.
 """
@@ -19,7 +19,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[2]
 PACKAGES = ("tracking", "simulate", "compare")
 NEUTRAL = ("granimpact", "granimpact.formats", "granimpact.constants", "granimpact.errors",
-           "granimpact.validation")
+           "granimpact.validation", "granimpact.drawing")
 
 
 def _modules(package: str):

@@ -1,6 +1,7 @@
 """Bad input, file formats and the command line (granimpact track)."""
 
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -124,10 +125,19 @@ def test_diameter_that_matches_nothing(short_clip, tmp_path, capsys):
     assert rc == 2 and "diameter" in err and err.count("\n") == 1
 
 
-def test_wrong_fps_warns_about_g(short_clip, tmp_path):
-    with pytest.warns(UserWarning, match="g = "):
-        r = track_video(short_clip[0], fps=1300, out=tmp_path)
-    assert r.ok and abs(r.meta["g_fit_m_s2"] / 9.81 - 1) > 0.05
+@pytest.mark.parametrize("fps", [1300, 30])
+def test_wrong_fps_stops_and_names_the_rate_that_fits(short_clip, tmp_path, capsys, fps):
+    """A g that a wrong --fps explains is never written; the message gives the right rate."""
+    rc, out, err = run_cli(["track", str(short_clip[0]), "--fps", str(fps), "--out",
+                            str(tmp_path)], capsys)
+    assert rc == 2 and err.count("\n") == 1 and "Traceback" not in err
+    rate = float(re.search(r"a recording rate of ([0-9.e+]+) fps would give 9.81", err)[1])
+    assert rate == pytest.approx(1000, rel=0.02)
+    assert not (tmp_path / "drop.csv").exists()
+    failed = json.loads((tmp_path / "drop.failed.json").read_text())
+    assert not failed["ok"] and failed["g_fit_m_s2"] == pytest.approx(9.81 * (fps / 1000) ** 2,
+                                                                      rel=0.05)
+    assert (tmp_path / "drop.positions.csv").exists()
 
 
 @pytest.mark.parametrize("bad", [dict(fps=-240), dict(fps=1000, px_per_cm=0),

@@ -11,7 +11,7 @@ from tracking import (
     savgol_derivatives,
     scale_from_radii,
 )
-from tracking.artificial import _draw_projectile
+from granimpact.drawing import draw_disk as _draw_projectile
 
 
 def _disk_image(x, y, r, *, shape=(90, 100), inside=40.0, outside=200.0):

@@ -1,0 +1,300 @@
+"""From the positions of the pass to a trajectory, and the checks it must pass.
+
+Once every frame is read: the scale (:mod:`tracking.calibrate`), gravity's
+direction in the image and the free fall, impact and v0
+(:mod:`tracking.kinematics`), the depth along gravity, and the consistency
+checks that decide whether the trajectory may be written:
+
+- the free fall's g is 9.81 m/s^2 (a wrong sign, or a value a wrong
+  recording rate explains, stops the run and says which rate gives 9.81);
+- the apparent diameter is constant (frames whose disk is more than 8% off
+  are flagged ``diameter``);
+- the path is continuous (a frame more than max(1 px, 6 robust sigma) off a
+  local parabola through its neighbours, or farther from the previous frame
+  than the motion allows, is flagged ``jump``);
+- the projectile is followed to the end (frames where it is in view but not
+  found are counted).
+
+Flagged frames keep their pixel position but get no depth. When more than
+5% of the frames from the first detection on are flagged, or g fails, the
+trajectory as a whole cannot be trusted: no trajectory, and the reason.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict
+
+import numpy as np
+import pandas as pd
+from scipy.signal import savgol_filter
+
+from granimpact.constants import G_M_S2
+from granimpact.errors import InputError
+from granimpact.formats import Trajectory
+from tracking.calibrate import scale_from_radii
+from tracking.kinematics import (
+    Gravity,
+    default_savgol_window,
+    fit_free_fall,
+    gravity_angle,
+    savgol_derivatives,
+)
+from tracking.result import FLAGS
+
+MAX_FLAGGED = 0.05
+"""Largest share of flagged frames (from the first detection on) a trusted trajectory has."""
+
+G_TOLERANCE = 0.05
+"""Relative departure of the free fall's g from 9.81 m/s^2 beyond which the run stops."""
+
+
+def analyse(tracker, source, opts, fps, fps_source, name, warn):
+    """Positions -> (positions, meta, Trajectory or None, reason)."""
+    pos = tracker.positions()
+    surf = tracker.surface
+    n = len(pos)
+    found = pos["found"].to_numpy()
+    ox, oy = tracker.ox, tracker.oy
+    meta = {
+        "source": "tracking",
+        "video": str(source.path),
+        "fps": float(fps),
+        "fps_source": fps_source,
+        "container_fps": source.container_fps,
+        "recording_fps_in_file": source.recording_fps,
+        "bit_depth": int(source.bit_depth),
+        "frames_read": int(n),
+        "frames_declared": source.n_frames_declared,
+        "truncated": bool(source.truncated),
+        "frames_found": int(found.sum()),
+        "surface_y_px": float(surf.y_px + oy),
+        "surface_given": opts.surface_y_px is not None,
+        "surface_roughness_px": float(surf.roughness_px),
+        "surface_tilt_deg": float(surf.tilt_deg),
+        "surface_confidence": float(surf.confidence),
+        "surface_found": surf.describe(),
+        "roi": list(opts.roi) if opts.roi else None,
+        "polarity": {-1: "dark", 1: "bright", 0: "unknown"}[tracker.seen_sign],
+        "options": asdict(opts),
+        "pixel_convention": "centre of pixel (row i, column j) at x = j, y = i",
+    }
+    if not found.any():
+        raise InputError(_never_found(tracker, opts, name, n))
+    if tracker.blob_radius is not None and abs(tracker.blob_radius / tracker.radius_given - 1
+                                               ) > 0.15:
+        return pos, meta, None, (
+            f"--diameter-cm {opts.diameter_m * 100:g} at --px-per-cm {opts.px_per_cm:g} "
+            f"means a disk {2 * tracker.radius_given:.1f} px across, but the projectile "
+            f"measures about {2 * tracker.blob_radius:.1f} px; correct one of the two options")
+    scale = scale_from_radii(tracker.clean_radii, diameter_m=opts.diameter_m,
+                             px_per_cm=opts.px_per_cm)
+    if opts.px_per_cm is None and not np.isfinite(scale.diameter_px):
+        return pos, meta, None, (
+            "the projectile was never seen whole above the bed, so its diameter in pixels "
+            "(the scale) could not be measured; pass --px-per-cm")
+    if tracker.radius_given is not None and np.isfinite(scale.diameter_px):
+        if abs(scale.diameter_px / (2 * tracker.radius_given) - 1) > 0.1:
+            return pos, meta, None, (
+                f"--diameter-cm {opts.diameter_m * 100:g} at --px-per-cm {opts.px_per_cm:g} "
+                f"means a disk {2 * tracker.radius_given:.1f} px across, but the projectile "
+                f"measures {scale.diameter_px:.1f} px; correct one of the two options")
+    radius = scale.diameter_px / 2 if np.isfinite(scale.diameter_px) else tracker.radius
+    mpp = scale.m_per_px
+    meta.update(m_per_px=mpp, m_per_px_err=scale.m_per_px_err, scale_source=scale.source,
+                diameter_px=scale.diameter_px, diameter_px_err=scale.diameter_px_err,
+                diameter_frames=scale.n_frames, diameter_m=opts.diameter_m,
+                radius_px=radius)
+    frames = pos["frame"].to_numpy()
+    x = pos["x_px"].to_numpy() - ox
+    y = pos["y_px"].to_numpy() - oy
+    fit_rows = pos["flag"].isin(["ok", "low_contrast"]).to_numpy()
+
+    # gravity's direction: from the frames clear above the (tilted) surface line
+    line = surf.row_at(np.where(np.isfinite(x), x, surf.x_mean_px))
+    guard = max(2.0, 2 * surf.roughness_px)
+    clear = fit_rows & (y + radius < line - guard)
+    first_in = np.flatnonzero(found & (y + radius >= line))
+    if len(first_in):
+        clear &= frames < frames[first_in[0]]
+    if opts.rotation_deg is not None:
+        grav = Gravity(float(opts.rotation_deg), 0.0, "given")
+    else:
+        grav = gravity_angle(frames[clear], x[clear], y[clear])
+    sin_t, cos_t = grav.unit()
+    meta["rotation"] = {**asdict(grav),
+                        "definition": "gravity along (sin, cos) of the angle in image (x, y); "
+                                      "depths are taken along it"}
+    if grav.source not in ("given", "none") and abs(grav.angle_deg - surf.tilt_deg) > max(
+            1.0, 3 * grav.angle_err_deg) and surf.n_columns:
+        warn.append(f"{name}: the free fall points {grav.angle_deg:+.2f} deg from the image's "
+                    f"vertical but the bed's surface is tilted {surf.tilt_deg:+.2f} deg; a bed "
+                    "not level, or a throw that was not a drop (--rotation-deg sets the angle)")
+    v = x * sin_t + y * cos_t  # along gravity, px
+    surface_v = surf.x_mean_px * sin_t + surf.y_px * cos_t
+    bottom = v + radius
+    # statistical error of the mean column top, and the definition's own uncertainty
+    # (the half-level crossing of a grain edge: about 0.5 px on rendered footage)
+    surf_err = math.hypot(surf.roughness_px / math.sqrt(max(surf.n_columns / 6.0, 1.0)), 0.5
+                          ) if surf.n_columns else 0.0
+    ff = fit_free_fall(frames[fit_rows], bottom[fit_rows], surface_y_px=surface_v,
+                       surface_err_px=surf_err, guard_px=guard)
+    if not ff:
+        # a projectile that never reaches the bed can only be judged on all its frames
+        if "never reaches" in ff.reason:
+            ff_all = fit_free_fall(frames[found], bottom[found], surface_y_px=surface_v)
+            if not ff_all and "never reaches" not in ff_all.reason:
+                ff = ff_all
+        return pos, meta, None, ff.reason
+    g_px = ff.g_px_per_frame2
+    g_fit = g_px * mpp * fps**2
+    g_err = ff.g_px_per_frame2_err * mpp * fps**2
+    meta.update(g_fit_m_s2=g_fit, g_fit_err_m_s2=g_err)
+    reason = _check_g(g_fit, g_err, fps, fps_source, opts, mpp)
+    if reason:
+        return pos, meta, None, f"{name}: {reason}"
+    v0 = ff.v0_px_per_frame * mpp * fps
+    v0_fit_err = ff.v0_px_per_frame_err * mpp * fps
+    rel_scale = scale.m_per_px_err / mpp if mpp else 0.0
+    v0_err = math.hypot(v0_fit_err, v0 * rel_scale)
+    k0 = ff.impact_frame
+
+    flags = pos["flag"].to_numpy().astype(object)
+    radii = pos["radius_px"].to_numpy()
+    bad_d = found & (flags != "edge") & (np.abs(radii / radius - 1) > 0.08)
+    flags[bad_d] = "diameter"
+    bad_j = _jumps(frames, x, y, found & ~bad_d, k0, v_max=1.5 * ff.v0_px_per_frame + 2.0)
+    flags[bad_j] = "jump"
+    pos["flag"] = flags
+    located = np.isin(flags, _LOCATED)
+    first = int(np.argmax(found))
+    span = flags[first:]
+    n_span = len(span)
+    lost = int(np.sum(span == "not_found"))
+    n_flagged = int(np.sum(np.isin(span, ("not_found", "diameter", "jump"))))
+    checks = {
+        "g": {"passed": True, "value_m_s2": g_fit, "err_m_s2": g_err,
+              "limit": f"within {100 * G_TOLERANCE:g}% of {G_M_S2} (or 3 sigma)"},
+        "diameter": {"passed": not bad_d.any(), "frames": int(bad_d.sum()),
+                     "limit": "within 8% of the measured diameter"},
+        "continuity": {"passed": not bad_j.any(), "frames": int(bad_j.sum()),
+                       "limit": "within max(1 px, 6 sigma) of a local parabola"},
+        "followed": {"passed": lost == 0, "frames_not_found": lost,
+                     "limit": "found in every frame from the first detection on"},
+        "free_fall_rms": {"passed": ff.rms_px < 1.0, "value_px": ff.rms_px,
+                          "limit": "below 1 px"},
+    }
+    meta["checks"] = checks
+    meta["flagged_frames"] = n_flagged
+    meta["trusted"] = n_flagged <= MAX_FLAGGED * n_span and checks["free_fall_rms"]["passed"]
+    if not meta["trusted"]:
+        what = "; ".join(f"{k}: {_said(k, c)}" for k, c in checks.items() if not c["passed"])
+        return pos, meta, None, (
+            f"{name}: the trajectory cannot be trusted: {n_flagged} of the {n_span} frames from "
+            f"the first detection on failed a check ({what}); see the positions and the "
+            "failing frames written beside them, and give --start-frame/--start-xy, --roi, "
+            "--surface-y-px or --px-per-cm")
+    if n_flagged:
+        warn.append(f"{name}: {n_flagged} frame(s) flagged and left without a depth ("
+                    + "; ".join(f"{k}: {_said(k, c)}" for k, c in checks.items()
+                                if not c["passed"]) + ")")
+
+    t = (frames - k0) / fps
+    y_m = np.where(located, (bottom - surface_v) * mpp, np.nan)
+    window = opts.savgol_window or default_savgol_window(fps)
+    vel, acc = savgol_derivatives(t, y_m, window=window, split_at=0.0)
+    data = pd.DataFrame({
+        "frame": frames, "t_s": t,
+        "x_px": pos["x_px"].to_numpy(), "y_px": pos["y_px"].to_numpy(),
+        "y_m": y_m, "v_m_s": vel, "a_m_s2": acc,
+        "found": found, "flag": flags, "score": pos["score"].to_numpy(),
+        "contrast": pos["contrast"].to_numpy(), "radius_px": radii,
+    })
+    meta.update(
+        v0_m_s=v0, v0_err_m_s=v0_err, v0_fit_err_m_s=v0_fit_err,
+        impact_frame=k0, impact_frame_err=ff.impact_frame_err,
+        t_impact={"frame": k0, "frame_err": ff.impact_frame_err,
+                  "definition": "the fitted free fall's bottom reaches the surface, along "
+                                "gravity"},
+        free_fall_frames=[int(ff.frames[0]), int(ff.frames[-1])],
+        free_fall_rms_px=ff.rms_px,
+        savgol_window=int(window), savgol_polyorder=2,
+        columns={"found": "projectile located in this frame",
+                 "flag": "|".join(FLAGS),
+                 "score": "match quality of the coarse detection, 1 - rms / contrast "
+                          "(NaN: found by its outline)",
+                 "contrast": "fraction of the edge with usable contrast",
+                 "radius_px": "radius from the coverage map's area, px"},
+    )
+    return pos, meta, Trajectory(data=data, meta=meta, name=name), ""
+
+
+_LOCATED = ("ok", "edge", "low_contrast")
+
+
+def _said(key, check):
+    if key == "free_fall_rms":
+        return f"{check['value_px']:.2f} px"
+    n = check.get("frames", check.get("frames_not_found"))
+    return f"{n} frame(s)"
+
+
+def _never_found(tracker, opts, name, n):
+    if tracker.start_failed:
+        x, y = opts.start_xy
+        return (f"{name}: the projectile was not found at --start-xy {x:g},{y:g} in frame "
+                f"{tracker.start_frame}: {tracker.start_failed}; pass its centre in that "
+                "frame (and --px-per-cm if the disk's size is not clear)")
+    expect = (f"a disk about {2 * tracker.radius_given:.0f} px across "
+              f"(--diameter-cm {opts.diameter_m * 100:g} at --px-per-cm {opts.px_per_cm:g})"
+              if tracker.radius_given else "a round disk above the bed that differs from "
+              "the backdrop")
+    where = (f" inside --roi {','.join(map(str, opts.roi))} (widen it to hold the "
+             "projectile's path)" if opts.roi else "")
+    return (f"{name}: the projectile was not found in any of the {n} frames{where}; the "
+            f"detector looked for {expect}. Check --px-per-cm and --diameter-cm, or point at "
+            "it with --start-frame N --start-xy X,Y")
+
+
+def _check_g(g_fit, g_err, fps, fps_source, opts, mpp):
+    """The reason the free fall's g rules the run out, or ''."""
+    off = abs(g_fit / G_M_S2 - 1)
+    if g_fit > 0 and (off <= G_TOLERANCE or abs(g_fit - G_M_S2) <= 3 * g_err):
+        return ""
+    scale = (f"the scale ({0.01 / mpp:.3f} px/cm, "
+             f"{'given' if opts.px_per_cm is not None else 'from the projectile'})")
+    if g_fit <= 0:
+        return (f"the free fall gives g = {g_fit:.2f} m/s^2: the projectile does not "
+                "accelerate downward before impact, so the frames are out of order, the "
+                "image is upside down, or what was followed is not the falling projectile; "
+                "no trajectory was written")
+    right = fps * math.sqrt(G_M_S2 / g_fit)
+    rate = f"--fps {fps:g}" if fps_source == "option" else f"the file's {fps:g} fps"
+    return (f"the free fall gives g = {g_fit:.2f} +- {g_err:.2f} m/s^2 at {rate}, "
+            f"{100 * (g_fit / G_M_S2 - 1):+.0f}% from {G_M_S2}; a recording rate of "
+            f"{right:.4g} fps would give {G_M_S2}: check --fps (or {scale}); no trajectory "
+            "was written")
+
+
+def _jumps(frames, x, y, use, k0, *, v_max):
+    """Frames off a local parabola through their neighbours, or moved impossibly far."""
+    bad = np.zeros(len(frames), bool)
+    idx = np.flatnonzero(use)
+    if len(idx) < 7:
+        return bad
+    for side in (frames[idx] < k0, frames[idx] >= k0):
+        sel = idx[side]
+        if len(sel) < 7:
+            continue
+        # consecutive runs of located frames
+        brk = np.flatnonzero(np.diff(frames[sel]) > 1) + 1
+        for run in np.split(sel, brk):
+            if len(run) < 7:
+                continue
+            res = np.hypot(x[run] - savgol_filter(x[run], 7, 2),
+                           y[run] - savgol_filter(y[run], 7, 2))
+            sigma = 1.4826 * float(np.median(res))
+            bad[run[res > max(1.0, 6.0 * sigma)]] = True
+    step = np.hypot(np.diff(x[idx]), np.diff(y[idx])) / np.diff(frames[idx])
+    bad[idx[1:][step > v_max]] = True
+    return bad

@@ -1,0 +1,319 @@
+"""The frame-by-frame pass: find the projectile in each frame, in order.
+
+For each frame: predict the projectile's position from the previous ones,
+find it to a pixel or so by its learned appearance in a window around the
+prediction (:class:`tracking.detect.Appearance`), then refine its centre to a
+fraction of a pixel with trackpy on a coverage map
+(:func:`tracking.refine.refine_disk`). Until the appearance is learned (the
+first frame with the disk fully in view), the projectile is found in the
+region above the bed by :func:`tracking.detect.find_blob`, or where a person
+pointed (``start_xy``).
+
+Everything here works in the region of interest's pixels; the positions it
+returns are in the frame's.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+
+import numpy as np
+import pandas as pd
+from tqdm import tqdm
+
+from granimpact.errors import InputError
+from tracking.calibrate import find_surface, given_surface
+from tracking.detect import Appearance, find_blob, radius_at
+from tracking.frames import FrameSource
+from tracking.options import TrackOptions
+from tracking.refine import refine_disk
+
+_SETTLE = 5  # clean frames after which the measured radius is trusted
+_FOUND = ("ok", "edge", "low_contrast")
+
+
+class _Tracker:
+    """Per-frame state of the tracking pass."""
+
+    def __init__(self, opts: TrackOptions, shape):
+        self.opts = opts
+        H, W = shape
+        x0, y0, x1, y1 = opts.roi or (0, 0, W, H)
+        if x1 > W or y1 > H:
+            raise InputError(
+                f"--roi {x0},{y0},{x1},{y1} reaches outside the frame, which is {W}x{H} px; "
+                f"pass a region within 0,0,{W},{H}.")
+        if min(x1 - x0, y1 - y0) < 16:
+            raise InputError(f"--roi {x0},{y0},{x1},{y1} is only {x1 - x0}x{y1 - y0} px; pass a "
+                             "region that holds the projectile's whole path and the bed's top.")
+        self.ox, self.oy = x0, y0
+        self.h, self.w = y1 - y0, x1 - x0
+        self.start_frame = opts.start_frame or 0
+        self.start_xy = None
+        if opts.start_xy is not None:
+            sx, sy = opts.start_xy
+            if not (0 <= sx <= W - 1 and 0 <= sy <= H - 1):
+                raise InputError(
+                    f"--start-xy {sx:g},{sy:g} is outside the frame, which is {W}x{H} px "
+                    f"(x 0-{W - 1}, y 0-{H - 1}); pass the projectile's centre in frame "
+                    f"{self.start_frame} in pixels.")
+            if not (x0 <= sx < x1 and y0 <= sy < y1):
+                raise InputError(
+                    f"--start-xy {sx:g},{sy:g} is outside --roi {x0},{y0},{x1},{y1}; widen the "
+                    "region or correct the point.")
+            self.start_xy = (sx - x0, sy - y0)
+        self.surface = None
+        self.radius = None
+        self.radius_given = None
+        if opts.px_per_cm is not None:
+            self.radius_given = 0.5 * opts.diameter_m * 100.0 * opts.px_per_cm
+            self.radius = self.radius_given
+        self.sign = {"auto": 0, "dark": -1, "bright": 1}[opts.polarity]
+        self.appearance = None
+        self.contrast = None
+        self.min_contrast = 5.0
+        self.history = []  # (k, x, y) of found frames
+        self.clean_radii = []
+        self.misses = 0
+        self.rows = []
+        self.pending = []
+        self.blob_radius = None
+        self._ref = None
+        self._ref_ok = None
+        self.start_failed = None
+        self.seen_sign = 0
+
+    # -- helpers -------------------------------------------------------------
+    def _gain(self, frame):
+        """The frame's illumination relative to the first frame's (flicker)."""
+        s = frame[::8, ::8][self._ref_ok]
+        if s.size < 16:
+            return 1.0
+        return float(np.median(s / self._ref[self._ref_ok]))
+
+    def _predict(self, k):
+        """Predicted centre at frame k, and the speed, px/frame."""
+        kl, xl, yl = self.history[-1]
+        if len(self.history) >= 3:
+            (k0, x0, y0), (k1, x1, y1) = self.history[-3], self.history[-2]
+            if kl - k0 <= 4:
+                # constant acceleration through the last three found frames
+                t = np.array([k0, k1, kl], float) - kl
+                cx = np.polyfit(t, [x0, x1, xl], 2)
+                cy = np.polyfit(t, [y0, y1, yl], 2)
+                dt = k - kl
+                vx, vy = cx[1] + 2 * cx[0] * dt, cy[1] + 2 * cy[0] * dt
+                return (float(np.polyval(cx, dt)), float(np.polyval(cy, dt)),
+                        math.hypot(vx, vy))
+        if len(self.history) >= 2:
+            k1, x1, y1 = self.history[-2]
+            dk = kl - k1
+            vx, vy = (xl - x1) / dk, (yl - y1) / dk
+        else:
+            vx = vy = 0.0
+        dt = k - kl
+        return xl + vx * dt, yl + vy * dt, math.hypot(vx, vy)
+
+    def _record(self, k, flag, x=np.nan, y=np.nan, score=np.nan, contrast=np.nan,
+                radius=np.nan):
+        self.rows.append((k, x + self.ox, y + self.oy, flag in _FOUND, flag, score, contrast,
+                          radius))
+
+    def _refine(self, frame, x, y, blur):
+        return refine_disk(frame, x, y, self.radius, blur=blur, min_contrast=self.min_contrast)
+
+    def _radius_ok(self, ref):
+        return ref is not None and 0.75 * self.radius < ref.radius < 1.25 * self.radius
+
+    def _accept(self, k, frame, ref, score, gain):
+        R = self.radius
+        flag = "ok"
+        if ref.in_frame_frac < 0.999:
+            flag = "edge"
+        elif ref.contrast_frac < 0.5:
+            flag = "low_contrast"
+        self._record(k, flag, ref.x, ref.y, score, ref.contrast_frac, ref.radius)
+        self.history.append((k, ref.x, ref.y))
+        self.misses = 0
+        settled = self.radius_given is not None or len(self.clean_radii) >= _SETTLE
+        if not settled:
+            # refined with a provisional radius: keep the frame to redo it once settled
+            self.pending.append((len(self.rows) - 1, frame.copy(), ref.x, ref.y, score))
+        clear = ref.y + R < self.surface.row_at(ref.x) - max(2.0, 2 * self.surface.roughness_px)
+        if flag == "ok" and ref.contrast_frac > 0.98 and clear:
+            self.clean_radii.append(ref.radius)
+            if self.radius_given is None and len(self.clean_radii) >= 3:
+                self.radius = float(np.median(self.clean_radii[-15:]))
+            if not settled and len(self.clean_radii) >= _SETTLE:
+                self._redo_pending()
+        if flag != "edge" and ref.contrast_frac > 0.9:
+            if self.appearance is None or abs(self.appearance.radius - self.radius) > 0.5:
+                self.appearance = Appearance(frame, ref.x, ref.y, self.radius,
+                                             contrast=self.contrast, gain=gain)
+            else:
+                self.appearance.learn(frame, ref.x, ref.y, gain=gain)
+
+    def _redo_pending(self):
+        """Refine again, with the settled radius, the frames refined before it was known."""
+        for i, frame, x, y, score in self.pending:
+            ref = self._refine(frame, x, y, blur=0.0)
+            if ref is None:
+                continue
+            k, _, _, _, flag, _, _, _ = self.rows[i]
+            self.rows[i] = (k, ref.x + self.ox, ref.y + self.oy, True, flag, score,
+                            ref.contrast_frac, ref.radius)
+        self.pending = []
+
+    # -- the pass --------------------------------------------------------------
+    def start(self, frame):
+        """Set up on the first frame (of the region): the surface and the illumination."""
+        self._ref = frame[::8, ::8].copy()
+        self._ref_ok = self._ref > 5.0
+        if self.opts.surface_y_px is None:
+            s = find_surface(frame)
+            if s.ok:
+                # leave out the projectile's columns if it is already in view
+                blob = find_blob(frame, bottom_row=int(s.y_px - max(4.0, 3 * s.roughness_px)),
+                                 polarity=self.sign)
+                if blob is not None:
+                    s2 = find_surface(frame, exclude_x=(blob.x - blob.radius - 3,
+                                                        blob.x + blob.radius + 3))
+                    s = s2 if s2.ok else s
+            if not s.ok:
+                roi = f" inside --roi {','.join(map(str, self.opts.roi))}" if self.opts.roi else ""
+                raise InputError(f"bed surface not found in the first frame{roi}: {s.reason}.")
+            self.surface = s
+        else:
+            y = float(self.opts.surface_y_px) - self.oy
+            if not 0 <= y < self.h:
+                raise InputError(
+                    f"`surface_y_px` is {self.opts.surface_y_px:g} but the frame"
+                    f"{' region' if self.opts.roi else ''} has rows {self.oy}-"
+                    f"{self.oy + self.h - 1}; pass the image row of the bed's surface.")
+            self.surface = given_surface(frame, y)
+        self.min_contrast = max(4.0 * self.surface.noise, 5.0)
+
+    def step(self, k, frame):
+        if k < self.start_frame:
+            return self._record(k, "before_start")
+        if k == self.start_frame and self.start_xy is not None:
+            return self._start_at(k, frame)
+        if self.appearance is None:
+            if self.start_xy is not None and not self.history:
+                return self._record(k, "not_found")
+            return self._acquire(k, frame)
+        return self._follow(k, frame)
+
+    def _start_at(self, k, frame):
+        """Start where a person pointed: measure the radius there if it is not known."""
+        x, y = self.start_xy
+        if self.radius is None:
+            r = radius_at(frame, x, y, r_max=0.3 * min(self.h, self.w))
+            if not np.isfinite(r) or r < 3:
+                self.start_failed = "no disk edge around the point"
+                return self._record(k, "not_found")
+            self.radius = r
+        if self.contrast is None:
+            self.contrast = _edge_contrast(frame, x, y, self.radius)
+            self.min_contrast = max(0.2 * self.contrast, self.min_contrast)
+        ref = self._refine(frame, x, y, blur=0.0)
+        if ref is not None and self.radius_given is None and abs(ref.radius - self.radius) > 1:
+            self.radius = ref.radius
+            ref = self._refine(frame, ref.x, ref.y, blur=0.0)
+        if not self._radius_ok(ref) or math.hypot(ref.x - x, ref.y - y) > 0.5 * self.radius:
+            self.start_failed = ("no disk of radius about "
+                                 f"{self.radius:.1f} px is centred there")
+            return self._record(k, "not_found")
+        self._accept(k, frame, ref, np.nan, self._gain(frame))
+        if self.appearance is None:
+            self.appearance = Appearance(frame, ref.x, ref.y, self.radius,
+                                         contrast=self.contrast, gain=self._gain(frame))
+
+    def _acquire(self, k, frame):
+        s = self.surface
+        clear = max(4.0, 3.0 * s.roughness_px)
+        bottom = s.y_px - clear - abs(math.tan(math.radians(s.tilt_deg))) * 0.5 * self.w
+        max_r = 1.25 * self.radius_given if self.radius_given else 0.3 * self.w
+        blob = find_blob(frame, bottom_row=int(bottom), polarity=self.sign, max_radius=max_r)
+        if blob is None:
+            return self._record(k, "not_found")
+        self.seen_sign = blob.polarity
+        if self.radius_given is not None and self.blob_radius is None:
+            self.blob_radius = blob.radius
+        if self.radius_given is None and not self.clean_radii:
+            self.radius = blob.radius
+        if self.contrast is None or not self.clean_radii:
+            self.contrast = blob.contrast
+            self.min_contrast = max(0.2 * blob.contrast, 4.0 * s.noise, 5.0)
+        ref = self._refine(frame, blob.x, blob.y, blur=0.0)
+        if not self._radius_ok(ref):
+            return self._record(k, "not_found")
+        self._accept(k, frame, ref, np.nan, self._gain(frame))
+
+    def _follow(self, k, frame):
+        R = self.radius
+        px, py, speed = self._predict(k)
+        if not (-0.5 * R <= px <= self.w - 1 + 0.5 * R and -0.5 * R <= py <= self.h - 1 + 0.5 * R):
+            self.misses += 1
+            return self._record(k, "out_of_view")
+        search = min(3.0 + 0.5 * speed + 4.0 * self.misses, 3.0 * R)
+        gain = self._gain(frame)
+        if self.appearance.fits(frame.shape, px, py, search):
+            cx, cy, score = self.appearance.find(frame, px, py, search, gain=gain)
+            if not score >= self.opts.min_score:
+                self.misses += 1
+                return self._record(k, "not_found", score=score)
+        else:
+            # the disk reaches the frame's edge: the prediction is the coarse position
+            cx, cy, score = px, py, np.nan
+        ref = self._refine(frame, cx, cy, blur=0.5 * speed)
+        if not self._radius_ok(ref) or math.hypot(ref.x - cx, ref.y - cy) > 3.0:
+            self.misses += 1
+            return self._record(k, "not_found", score=score)
+        self._accept(k, frame, ref, score, gain)
+
+    def positions(self):
+        return pd.DataFrame(self.rows, columns=["frame", "x_px", "y_px", "found", "flag",
+                                                "score", "contrast", "radius_px"])
+
+
+def _edge_contrast(frame, x, y, radius):
+    """Mean |inside - outside| grey level across a disk's edge, px."""
+    h, w = frame.shape
+    ang = np.linspace(0, 2 * np.pi, 48, endpoint=False)
+    xi = np.clip(np.rint(x + (radius - 2.5) * np.cos(ang)).astype(int), 0, w - 1)
+    yi = np.clip(np.rint(y + (radius - 2.5) * np.sin(ang)).astype(int), 0, h - 1)
+    xo = np.clip(np.rint(x + (radius + 2.5) * np.cos(ang)).astype(int), 0, w - 1)
+    yo = np.clip(np.rint(y + (radius + 2.5) * np.sin(ang)).astype(int), 0, h - 1)
+    return float(np.median(np.abs(frame[yi, xi] - frame[yo, xo])))
+
+
+def run_pass(source: FrameSource, opts: TrackOptions, *, progress=False, desc=None):
+    """Track every frame of ``source`` in order; returns the tracker with its rows."""
+    tracker = _Tracker(opts, source.shape)
+    x0, y0 = tracker.ox, tracker.oy
+    x1, y1 = x0 + tracker.w, y0 + tracker.h
+    bar = tqdm(total=source.n_frames_declared, desc=desc or source.path.name, unit="frame",
+               file=sys.stderr, disable=not (progress and sys.stderr.isatty()), leave=False)
+    try:
+        for k, frame in source:
+            if frame.shape != tuple(source.shape):
+                raise InputError(
+                    f"{source.path.name}: frame {k} is {frame.shape[1]}x{frame.shape[0]} px, "
+                    f"the first is {source.shape[1]}x{source.shape[0]}."
+                )
+            view = frame[y0:y1, x0:x1]
+            if k == 0:
+                tracker.start(view)
+            tracker.step(k, view)
+            bar.update(1)
+    finally:
+        bar.close()
+    if not tracker.rows:
+        raise InputError(f"{source.path.name}: no frame could be decoded.")
+    if tracker.start_frame >= len(tracker.rows):
+        raise InputError(f"--start-frame {tracker.start_frame} but {source.path.name} has "
+                         f"{len(tracker.rows)} frames (0-{len(tracker.rows) - 1}); pass one of "
+                         "them.")
+    return tracker
