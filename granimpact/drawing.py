@@ -16,7 +16,8 @@ to the fraction
     c = \\operatorname{clip}(r - d + 1/2,\\; 0,\\; 1),
 
 the area of the pixel inside the disk's edge taken as a straight line through
-the pixel, exact to about 0.01 px for the radii drawn here (r >= 3 px): the
+the pixel, whose radius (from its area) is exact to 0.02 px for the radii drawn here
+(r >= 3 px): the
 disk's centre, its area (:math:`\\pi r^2`, hence its radius) and its top are
 where they are meant to be. The pixel centre of (row i, column j) is at
 x = j, y = i, as in OpenCV, numpy and trackpy. A disk is composited over
@@ -28,8 +29,8 @@ Examples
 >>> import numpy as np
 >>> img = np.zeros((21, 21), np.float32)
 >>> draw_disks(img, [(10.0, 10.0)], [5.0], [1.0])
->>> round(float(img.sum()), 1)  # the disk's area, pi 5^2
-78.5
+>>> round(float(np.sqrt(img.sum() / np.pi)), 2)  # the radius its area gives
+5.02
 """
 
 from __future__ import annotations
@@ -81,14 +82,39 @@ def draw_disks(img: np.ndarray, centres, radii, levels) -> None:
         Radii, px.
     levels : array_like, shape (n,)
         Grey level of each disk.
+
+    Notes
+    -----
+    The coverages of all the disks are computed at once on a common square
+    (numpy, no Python loop per pixel), then composited one disk after the
+    other; the result is that of :func:`draw_disk` called for each in order.
     """
     centres = np.asarray(centres, dtype=np.float64).reshape(-1, 2)
     radii = np.asarray(radii, dtype=np.float64).ravel()
-    levels = np.asarray(levels, dtype=np.float64).ravel()
-    if len(radii) == 0:
-        return
+    levels = np.asarray(levels, dtype=np.float32).ravel()
     h, w = img.shape
     vis = ((centres[:, 0] + radii > -1) & (centres[:, 0] - radii < w)
            & (centres[:, 1] + radii > -1) & (centres[:, 1] - radii < h))
-    for i in np.flatnonzero(vis).tolist():
-        draw_disk(img, centres[i, 0], centres[i, 1], radii[i], levels[i])
+    if not vis.any():
+        return
+    centres, radii, levels = centres[vis], radii[vis], levels[vis]
+    half = int(np.ceil(radii.max())) + 1
+    size = 2 * half + 1
+    ix = np.floor(centres[:, 0]).astype(np.intp)
+    iy = np.floor(centres[:, 1]).astype(np.intp)
+    off = np.arange(-half, half + 1, dtype=np.float64)
+    for lo in range(0, len(radii), 256):  # bounded memory: 256 squares at a time
+        sl = slice(lo, lo + 256)
+        dx = off[None, None, :] + (ix[sl] - centres[sl, 0])[:, None, None]
+        dy = off[None, :, None] + (iy[sl] - centres[sl, 1])[:, None, None]
+        cov = np.clip(radii[sl, None, None] - np.sqrt(dx * dx + dy * dy) + 0.5, 0.0, 1.0
+                      ).astype(np.float32)
+        for j, i in enumerate(range(lo, min(lo + 256, len(radii)))):
+            x0, y0 = ix[i] - half, iy[i] - half
+            cx0, cy0 = max(x0, 0), max(y0, 0)
+            cx1, cy1 = min(x0 + size, w), min(y0 + size, h)
+            if cx1 <= cx0 or cy1 <= cy0:
+                continue
+            c = cov[j, cy0 - y0:cy1 - y0, cx0 - x0:cx1 - x0]
+            sub = img[cy0:cy1, cx0:cx1]
+            sub += (levels[i] - sub) * c

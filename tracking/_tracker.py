@@ -130,6 +130,11 @@ class _Tracker:
         R = self.radius
         flag = "ok"
         if ref.in_frame_frac < 0.999:
+            if ref.in_frame_frac < 0.4 or ref.contrast_frac < 0.25:
+                # little of the disk left in view: too little to place it
+                self.misses += 1
+                return self._record(k, "out_of_view" if ref.in_frame_frac < 0.4
+                                    else "not_found", score=score)
             flag = "edge"
         elif ref.contrast_frac < 0.5:
             flag = "low_contrast"
@@ -271,6 +276,12 @@ class _Tracker:
         if not self._radius_ok(ref) or math.hypot(ref.x - cx, ref.y - cy) > 3.0:
             self.misses += 1
             return self._record(k, "not_found", score=score)
+        if not np.isfinite(score):
+            # placed without a match: it must still look like the projectile where in view
+            score = self.appearance.quality_at(frame, ref.x, ref.y, gain=gain)
+            if not score >= self.opts.min_score:
+                self.misses += 1
+                return self._record(k, "not_found", score=score)
         self._accept(k, frame, ref, score, gain)
 
     def positions(self):

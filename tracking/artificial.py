@@ -616,14 +616,13 @@ def random_scene(seed, category=None, *, max_frames=500) -> DropScene:
     surface = float(rng.uniform(0.35, 0.75) * h)
     surface = max(surface, 1.6 * d_px + 10)
     g = G_M_S2
-    r_px = 0.5 * d_px
     mpp = 0.01 / ppc
     # the clip starts at release or as the disk enters the frame, at most max_frames/2
     # before impact; the rest is penetration
     t_release = -v0 / g
-    drop_px = (surface - (-r_px)) * mpp  # from fully above the frame to the surface
-    t_enter = -(-v0 + math.sqrt(max(v0 * v0 - 2 * g * drop_px, 0.0))) / g \
-        if v0 * v0 > 2 * g * drop_px else t_release
+    drop = (surface + 2.0) * mpp  # the bottom from just above the frame to the surface, m
+    t_enter = (-v0 + math.sqrt(v0 * v0 - 2 * g * drop)) / g if v0 * v0 > 2 * g * drop \
+        else t_release
     t_first = max(t_release, t_enter, -0.5 * max_frames / fps)
     t_first -= rng.uniform(0, 3) / fps
     n_pre = int(math.ceil(-t_first * fps))

@@ -169,6 +169,12 @@ def find_surface(frame, *, exclude_x=None, top_rows=None):
     raw_noise = 1.4826 * float(np.median(np.abs(np.diff(frame[b0:b1], axis=1)))) / np.sqrt(2)
     below = d[y_c:min(h, y_c + max(10, int(0.1 * h))), keep_cols]
     thresh = max(6.0 * noise, 4.0, 0.15 * float(np.percentile(below, 90)))
+    # decide on the smoothed image where it is noisy; locate the edge on the frame itself
+    # (or, with noise, a lightly smoothed one): a blur moves a grain's half level
+    if thresh < 8.0 * noise or raw_noise > 1.0:
+        d = np.abs(cv2.GaussianBlur(frame, (0, 0), 0.7) - back[None, :])
+    else:
+        d = np.abs(frame - back[None, :])
     start = max(b0, y_c - 25)
     hit = d[start:] > thresh
     any_col = hit.any(axis=0)
@@ -178,7 +184,7 @@ def find_surface(frame, *, exclude_x=None, top_rows=None):
         return fail("too few image columns show the bed's top; pass --surface-y-px",
                     texture_ratio=ratio, noise=raw_noise, threshold=thresh)
     fr = first[use]
-    lev = np.maximum(d[fr, use], np.maximum(d[fr + 1, use], d[fr + 2, use]))
+    lev = np.max(np.stack([d[np.minimum(fr + i, h - 1), use] for i in range(5)]), axis=0)
     half = 0.5 * lev
     row = fr.copy()
     for _ in range(3):  # step up while the pixel above is still beyond the half level

@@ -261,6 +261,21 @@ class Appearance:
         new = self._patch(frame, x, y) / np.float32(gain)
         self.template += np.float32(rate) * (new - self.template)
 
+    def quality_at(self, frame, x, y, *, gain=1.0):
+        """Match quality of the template centred at (x, y), over the part in the frame."""
+        h, w = frame.shape
+        patch = self._patch(frame, x, y)
+        off = np.arange(-self.m, self.m + 1, dtype=np.float64)
+        inside = ((x + off)[None, :] >= 0) & ((x + off)[None, :] <= w - 1) & (
+            (y + off)[:, None] >= 0) & ((y + off)[:, None] <= h - 1)
+        wgt = self.mask * inside
+        tot = float(wgt.sum())
+        if tot < 0.2 * self.weight:
+            return float("nan")
+        d = patch - self.template * np.float32(gain)
+        rms = math.sqrt(float((wgt * d * d).sum()) / tot)
+        return 1.0 - rms / (self.contrast * gain)
+
     def find(self, frame, x, y, search, *, gain=1.0):
         """Best position of the template within ``search`` px of (x, y).
 

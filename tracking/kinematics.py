@@ -9,7 +9,9 @@ bottom (centre row plus radius) in frame ``k``, the fit is
 
     b(k) = c_0 + c_1 k + c_2 k^2 ,
 
-over the frames whose bottom is clear of the surface. The fitted gravity is
+over the frames whose bottom is clear of the surface and after the release
+(the frames before the fitted parabola's vertex show the projectile held at
+rest and are left out). The fitted gravity is
 :math:`g = 2 c_2 \\, s \\, f^2` (``s`` metres per pixel, ``f`` frames per
 second), a check of the scale and the rate: more than 5% off 9.81 m/s^2 means
 a wrong ``fps`` or scale. Impact is where the fitted bottom reaches the
@@ -131,6 +133,17 @@ def fit_free_fall(frames, bottom_px, *, surface_y_px, surface_err_px=0.0, guard_
         )
     kp, bp = k[pre], b[pre]
     k_ref = float(kp[-1])
+    for _ in range(3):
+        x = kp - k_ref
+        A = np.column_stack([np.ones_like(x), x, x * x])
+        coef, *_ = np.linalg.lstsq(A, bp, rcond=None)
+        # a drop from rest: frames before the release (the parabola's vertex) are the
+        # projectile held still, not free fall
+        vertex = -coef[1] / (2 * coef[2]) if coef[2] > 0 else -np.inf
+        later = x > vertex + 1.0
+        if later.all() or later.sum() < min_points:
+            break
+        kp, bp = kp[later], bp[later]
     x = kp - k_ref
     A = np.column_stack([np.ones_like(x), x, x * x])
     coef, *_ = np.linalg.lstsq(A, bp, rcond=None)

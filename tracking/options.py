@@ -87,7 +87,7 @@ class TrackOptions:
     surface_y_px: float | None = None
     polarity: str = "auto"
     savgol_window: int | None = None
-    min_score: float = 0.3
+    min_score: float = 0.6
     start_frame: int | None = None
     start_xy: tuple | None = None
     roi: tuple | None = None

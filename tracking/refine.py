@@ -20,7 +20,10 @@ level :math:`I_o` just outside. A pixel of the edge band whose intensity is
     m = \\frac{I - I_o}{I_p - I_o}, \\quad 0 \\le m \\le 1,
 
 whatever the grain beside it (black, grey or a bright gap), because a pixel on
-a sharp edge, or a motion-blurred one, mixes the two levels linearly. Inside
+a sharp edge, or a motion-blurred one, mixes the two levels linearly. A
+pixel more than 20% of the contrast beyond either level is no mix of the two
+(a dark gap beside a light grain, next to a mid-grey projectile) and is
+treated as a pixel without contrast. Inside
 the band the map is 1, outside it 0. The map's centroid is the disk's centre,
 and its sum the disk's area, :math:`\\pi R^2`, which gives the radius (the
 calibration) independently of blur. Directions where the edge has no contrast
@@ -93,6 +96,7 @@ class _Ring:
 
 
 _SLACK = 1.5
+_BEYOND = 0.2  # a band pixel more than this share of the contrast beyond a level is no mix
 # edge band: from _IN px inside the radius to _OUT px outside (plus the blur); the
 # surroundings' level is sampled in the _OUT_W px beyond it
 _IN, _OUT, _OUT_W = 2.5, 1.5, 1.5
@@ -161,8 +165,13 @@ def coverage_map(win, valid, cx, cy, radius, *, blur=0.0, min_contrast=10.0, n_b
 
     mr = (r <= r_in).astype(np.float64)
     band_good = band & ok & good_bin[b]
+    raw = np.zeros_like(r)
     bb = b[band_good]
-    mr[band_good] = np.clip((vals[band_good] - io[bb]) / contrast[bb], 0.0, 1.0)
+    raw[band_good] = (vals[band_good] - io[bb]) / contrast[bb]
+    # a pixel beyond either level is no mix of the two (a gap darker than a mid-grey
+    # projectile beside a light grain): it carries no information here
+    band_good &= (raw > -_BEYOND) & (raw < 1.0 + _BEYOND)
+    mr[band_good] = np.clip(raw[band_good], 0.0, 1.0)
     fill = band & ~band_good
     mr[fill] = np.clip(radius - r[fill] + 0.5, 0.0, 1.0)
     m = ring.interior.copy()

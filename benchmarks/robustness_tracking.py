@@ -1,0 +1,230 @@
+"""Tracking robustness over random draws of footage (docs/tracking-accuracy.md).
+
+Each draw is a drop rendered by :func:`tracking.random_scene` over the space of
+footage a lab films (grey levels in any order, illumination, noise, blur,
+compression, frame sizes, scales, rates, v0 0.5-4 m/s, rotation, lattice and
+disordered beds, ejecta, markers and highlights), or, for the ``simulated``
+category, a small bed simulated by ``granimpact simulate --frames`` and filmed
+by ``granimpact footage`` (the simulator's own grains and motion; the truth is
+the footage's sidecar). Every draw is tracked with no hint but what a user
+would know: the rate only where the file does not hold it, the surface row
+only for ``clean`` (which has no bed).
+
+Each draw ends in one of four outcomes:
+
+- **meets all**: a trajectory, and every target met (centre RMS <= 0.1 px
+  clean, <= 0.15 px among grains, <= 0.3 px with noise/blur/compression;
+  >= 99% of in-view frames tracked; v0 within 0.5%; impact within half a
+  frame or 1 px of surface; scale within 0.3%);
+- **flagged**: a trajectory that misses a target, written with its flagged
+  frames or warnings;
+- **stopped**: no trajectory, with a one-line reason;
+- **wrong, unflagged**: a trajectory that misses a target with nothing
+  flagged: the outcome that must never happen. Among these, **gross** ones
+  are far off (centre RMS > 1 px, < 90% of in-view frames, v0 > 2% or scale
+  > 1% off, impact > 3 tolerances off).
+
+    .venv/bin/python benchmarks/robustness_tracking.py --draws 300 [--simulated 10]
+        [--out robustness.csv] [--seed0 0]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from granimpact.errors import InputError
+from tracking import TrackOptions, open_frames, render_drop, track_frames, track_video
+from tracking.artificial import CATEGORIES, random_scene
+
+TARGET_RMS = {"clean": 0.1, "grains": 0.15, "defects": 0.3}
+
+
+def rms_target(scene) -> float:
+    """The centre target a draw is held to: by what it holds."""
+    if scene.noise > 0 or scene.exposure > 0 or scene.jpeg_quality is not None:
+        return TARGET_RMS["defects"]
+    return TARGET_RMS["grains"] if scene.grains else TARGET_RMS["clean"]
+
+
+def judge(result, truth_xy, in_view, *, v0, impact_frame, m_per_px, fps, target):
+    """Errors of a result against the truth, and whether each target is met."""
+    out = {"ok": bool(result.ok), "flagged": bool(result.flagged), "reason": result.reason}
+    if not result.ok:
+        return out
+    d = result.trajectory.data
+    m = result.meta
+    found = d["found"].to_numpy() & np.isfinite(d["x_px"].to_numpy())
+    e = np.hypot(d["x_px"].to_numpy() - truth_xy[:, 0], d["y_px"].to_numpy() - truth_xy[:, 1])
+    rms = float(np.sqrt(np.mean(e[found] ** 2))) if found.any() else float("inf")
+    tracked = float(found[in_view].mean()) if in_view.any() else 0.0
+    v_px = v0 / m_per_px / fps
+    tol = max(0.5, 1.0 / v_px)
+    out.update(
+        rms_px=rms, max_px=float(e[found].max()) if found.any() else float("inf"),
+        tracked=tracked, v0_rel=m["v0_m_s"] / v0 - 1,
+        impact_frames=m["impact_frame"] - impact_frame, impact_tol=tol,
+        scale_rel=m["m_per_px"] / m_per_px - 1, g=m["g_fit_m_s2"],
+        rotation_deg=m["rotation"]["angle_deg"], flagged_frames=m.get("flagged_frames", 0),
+    )
+    out["gross"] = bool(rms > 1.0 or tracked < 0.9 or abs(out["v0_rel"]) > 0.02
+                        or abs(out["scale_rel"]) > 0.01 or abs(out["impact_frames"]) > 3 * tol)
+    out["meets"] = bool(rms <= target and tracked >= 0.99 and abs(out["v0_rel"]) <= 0.005
+                        and abs(out["impact_frames"]) <= tol and abs(out["scale_rel"]) <= 0.003)
+    return out
+
+
+def run_scene(seed, category):
+    scene = random_scene(seed, category)
+    frames, truth = render_drop(scene)
+    a = truth.attrs
+    kw = {"surface_y_px": a["surface_y_px"]} if not scene.grains else {}
+    t0 = time.perf_counter()
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            if scene.bit_depth == 12:
+                # 12-bit frames as the camera's own file would give them: scaled to 0-255
+                frames = frames.astype(np.float32) * np.float32(255 / 4095)
+            r = track_frames(frames, TrackOptions(fps=scene.fps, **kw))
+    except InputError as exc:
+        return scene, {"ok": False, "flagged": False, "reason": str(exc), "raised": True,
+                       "wall_s": time.perf_counter() - t0, "n": len(frames)}
+    wall = time.perf_counter() - t0
+    res = judge(r, truth[["x_px", "y_px"]].to_numpy(), truth["in_view"].to_numpy(),
+                v0=scene.v0_m_s, impact_frame=a["impact_frame"], m_per_px=a["m_per_px"],
+                fps=scene.fps, target=rms_target(scene))
+    res.update(wall_s=wall, n=len(frames), target=rms_target(scene))
+    return scene, res
+
+
+def run_simulated(seed, work: Path):
+    """A small simulated bed filmed by `granimpact footage`, tracked like a user's video."""
+    rng = np.random.default_rng([seed, 11])
+    v0 = float(rng.uniform(0.5, 3.0))
+    ppc = float(rng.uniform(10, 24))
+    fps = float(rng.choice([1000, 2000]))
+    d = work / f"sim{seed}"
+    run = [sys.executable, "-m", "granimpact"]
+    subprocess.run(run + ["simulate", "--v0", f"{v0:.3f}", "--preset", "tiny", "--duration",
+                          "0.05", "--frames", f"{1 / fps:.6g}", "--contact-windows", "none",
+                          "--seed", str(seed % 3), "--out", str(d / "run"), "--no-progress"],
+                   check=True, capture_output=True)
+    subprocess.run(run + ["footage", str(d / "run"), "--out", str(d / "drop.avi"),
+                          "--px-per-cm", f"{ppc:.3f}", "--height", str(int(rng.choice(
+                              [200, 240, 320]))), "--pre-impact", "0.03", "--no-progress"],
+                   check=True, capture_output=True)
+    side = json.loads((d / "drop.json").read_text())
+    tr = side["truth"]
+    xy = np.column_stack([tr["x_px"], tr["y_px"]])
+    h, w = open_frames(d / "drop.avi").shape
+    in_view = (xy[:, 0] >= -0.5) & (xy[:, 0] <= w - 0.5) & (xy[:, 1] >= -0.5) & (
+        xy[:, 1] <= h - 0.5)
+    # the impact as the tracker defines it: the true free fall carried to the surface line
+    k0 = side["impact_frame"]
+    t0 = time.perf_counter()
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            r = track_video(d / "drop.avi", fps=side["fps"], diameter_m=side["diameter_m"])
+    except InputError as exc:
+        return {"ok": False, "flagged": False, "reason": str(exc), "raised": True,
+                "category": "simulated", "seed": seed}
+    wall = time.perf_counter() - t0
+    impact = float("nan")
+    if r.ok:
+        radius_px = side["diameter_m"] / 2 * side["px_per_cm"] * 100
+        frames = np.arange(k0 + 1)
+        c2, c1, c0 = np.polyfit(frames - k0, xy[: k0 + 1, 1] + radius_px, 2)
+        s = r.meta["surface_y_px"]
+        disc = c1**2 - 4 * c2 * (c0 - s)
+        impact = k0 + (-c1 + np.sqrt(max(disc, 0.0))) / (2 * c2) if c2 else float("nan")
+        # v0 the tracker must report: the true free fall's speed at that line
+        v_line = (c1 + 2 * c2 * (impact - k0)) * side["fps"] / (side["px_per_cm"] * 100)
+    else:
+        v_line = side["v0_m_s"]
+    res = judge(r, xy, in_view, v0=v_line, impact_frame=impact,
+                m_per_px=0.01 / side["px_per_cm"], fps=side["fps"],
+                target=TARGET_RMS["grains"])
+    res.update(category="simulated", seed=seed, wall_s=wall, n=len(xy),
+               target=TARGET_RMS["grains"],
+               width=w, height=h, px_per_cm=side["px_per_cm"], fps=side["fps"], v0=v0)
+    return res
+
+
+def outcome(r) -> str:
+    if not r["ok"]:
+        return "stopped"
+    if r.get("meets"):
+        return "meets all"
+    return "flagged" if r["flagged"] else "wrong, unflagged"
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--draws", type=int, default=300, help="random analytic draws")
+    p.add_argument("--simulated", type=int, default=10, help="simulated-bed draws")
+    p.add_argument("--seed0", type=int, default=0)
+    p.add_argument("--category", choices=CATEGORIES, default=None)
+    p.add_argument("--out", default="robustness.csv", help="one row per draw")
+    args = p.parse_args(argv)
+    rows = []
+    t_all = time.perf_counter()
+    for i in range(args.draws):
+        seed = args.seed0 + i
+        cat = args.category or CATEGORIES[i % len(CATEGORIES)]
+        scene, r = run_scene(seed, cat)
+        r.update(category=cat, seed=seed, width=scene.width_px, height=scene.height_px,
+                 px_per_cm=scene.px_per_cm, fps=scene.fps, v0=scene.v0_m_s,
+                 rotation=scene.rotation_deg, marker=scene.marker, bits=scene.bit_depth)
+        r["outcome"] = outcome(r)
+        rows.append(r)
+        print(f"{i + 1:4d} {cat:12s} seed {seed:4d} {scene.width_px}x{scene.height_px} "
+              f"{scene.px_per_cm:5.1f} px/cm {scene.fps:6.0f} fps v0 {scene.v0_m_s:4.2f}: "
+              f"{r['outcome']:16s} rms {r.get('rms_px', float('nan')):.3f} v0 "
+              f"{100 * r.get('v0_rel', float('nan')):+.2f}% imp "
+              f"{r.get('impact_frames', float('nan')):+.2f} sc "
+              f"{100 * r.get('scale_rel', float('nan')):+.3f}% {r['reason'][:90]}",
+              flush=True)
+    with tempfile.TemporaryDirectory() as work:
+        for j in range(args.simulated):
+            r = run_simulated(args.seed0 + j, Path(work))
+            r["outcome"] = outcome(r)
+            rows.append(r)
+            print(f"sim {j + 1:3d}: {r['outcome']:16s} rms {r.get('rms_px', float('nan')):.3f}"
+                  f" v0 {100 * r.get('v0_rel', float('nan')):+.2f}% imp "
+                  f"{r.get('impact_frames', float('nan')):+.2f} sc "
+                  f"{100 * r.get('scale_rel', float('nan')):+.3f}% {r['reason'][:90]}",
+                  flush=True)
+    df = pd.DataFrame(rows)
+    df.to_csv(args.out, index=False)
+    print(f"\nmachine: {platform.processor() or platform.machine()}, "
+          f"{time.perf_counter() - t_all:.0f} s; one row per draw in {args.out}\n")
+    print("| category | draws | meets all | flagged | stopped | wrong, unflagged (gross) | "
+          "median centre RMS px | misses: centre, tracked, v0, impact, scale |")
+    print("|---|---|---|---|---|---|---|---|")
+    for cat, g in [*df.groupby("category", sort=False), ("all", df)]:
+        oc = g["outcome"].value_counts()
+        ok = g[g["ok"]]
+        gross = int((g["outcome"].eq("wrong, unflagged") & g.get("gross", False)).sum())
+        miss = [int((ok["rms_px"] > ok["target"]).sum()), int((ok["tracked"] < 0.99).sum()),
+                int((ok["v0_rel"].abs() > 0.005).sum()),
+                int((ok["impact_frames"].abs() > ok["impact_tol"]).sum()),
+                int((ok["scale_rel"].abs() > 0.003).sum())] if len(ok) else [0] * 5
+        print(f"| {cat} | {len(g)} | {oc.get('meets all', 0)} | {oc.get('flagged', 0)} | "
+              f"{oc.get('stopped', 0)} | {oc.get('wrong, unflagged', 0)} ({gross}) | "
+              f"{ok['rms_px'].median():.3f} | {', '.join(map(str, miss))} |")
+
+
+if __name__ == "__main__":
+    main()
