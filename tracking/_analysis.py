@@ -45,6 +45,11 @@ from tracking.result import FLAGS
 MAX_FLAGGED = 0.05
 """Largest share of flagged frames (from the first detection on) a trusted trajectory has."""
 
+ROUGH = 0.5
+"""Largest roughness of the surface found, in projectile radii, that is trusted (a bed's
+surface is rough by about a grain's radius: 0.1 of the paper's projectile's, 0.35 of the
+small one of the simulator's tiny preset)."""
+
 G_TOLERANCE = 0.05
 """Relative departure of the free fall's g from 9.81 m/s^2 beyond which the run stops."""
 
@@ -100,6 +105,12 @@ def analyse(tracker, source, opts, fps, fps_source, name, warn):
                 f"means a disk {2 * tracker.radius_given:.1f} px across, but the projectile "
                 f"measures {scale.diameter_px:.1f} px; correct one of the two options")
     radius = scale.diameter_px / 2 if np.isfinite(scale.diameter_px) else tracker.radius
+    if surf.n_columns and surf.roughness_px > ROUGH * radius:
+        return pos, meta, None, (
+            f"{name}: the bed's surface found in the first frame is too ragged to trust "
+            f"({surf.describe()}: the roughness is {surf.roughness_px / radius:.0%} of the "
+            "projectile's radius, where grains give about a grain's radius); a grain kind may be "
+            "too close to the backdrop's grey. Pass --surface-y-px (or --roi around the impact)")
     mpp = scale.m_per_px
     meta.update(m_per_px=mpp, m_per_px_err=scale.m_per_px_err, scale_source=scale.source,
                 diameter_px=scale.diameter_px, diameter_px_err=scale.diameter_px_err,

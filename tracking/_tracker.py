@@ -97,7 +97,7 @@ class _Tracker:
         kl, xl, yl = self.history[-1]
         if len(self.history) >= 3:
             (k0, x0, y0), (k1, x1, y1) = self.history[-3], self.history[-2]
-            if kl - k0 <= 4:
+            if kl - k0 <= 4 and k - kl <= 3:
                 # constant acceleration through the last three found frames
                 t = np.array([k0, k1, kl], float) - kl
                 cx = np.polyfit(t, [x0, x1, xl], 2)
@@ -152,11 +152,13 @@ class _Tracker:
                 self.radius = float(np.median(self.clean_radii[-15:]))
             if not settled and len(self.clean_radii) >= _SETTLE:
                 self._redo_pending()
-        if flag != "edge" and ref.contrast_frac > 0.9:
+        if flag != "edge":
             if self.appearance is None or abs(self.appearance.radius - self.radius) > 0.5:
-                self.appearance = Appearance(frame, ref.x, ref.y, self.radius,
-                                             contrast=self.contrast, gain=gain)
+                if ref.contrast_frac > 0.9:
+                    self.appearance = Appearance(frame, ref.x, ref.y, self.radius,
+                                                 contrast=self.contrast, gain=gain)
             else:
+                # follow slow changes (illumination across the frame, blur, a turning mark)
                 self.appearance.learn(frame, ref.x, ref.y, gain=gain)
 
     def _redo_pending(self):

@@ -115,7 +115,8 @@ def find_surface(frame, *, exclude_x=None, top_rows=None):
        removes a projectile or an ejected grain). A pixel belongs to the bed
        when it differs from its column's backdrop by more than six noise
        deviations of the smoothed backdrop (and at least 4 grey levels, and
-       15% of the bed's strong contrasts).
+       5% of the bed's strong contrasts, so that a grain kind of nearly the
+       backdrop's grey still counts).
     3. In each column the top is where the profile crosses half-way between
        the backdrop and the first grain it meets (whatever that grain's tone),
        interpolated between rows. Tops far above the median (the projectile,
@@ -168,7 +169,7 @@ def find_surface(frame, *, exclude_x=None, top_rows=None):
     noise = 1.4826 * float(np.median(np.abs(band - np.median(band))))
     raw_noise = 1.4826 * float(np.median(np.abs(np.diff(frame[b0:b1], axis=1)))) / np.sqrt(2)
     below = d[y_c:min(h, y_c + max(10, int(0.1 * h))), keep_cols]
-    thresh = max(6.0 * noise, 4.0, 0.15 * float(np.percentile(below, 90)))
+    thresh = max(6.0 * noise, 4.0, 0.1 * float(np.percentile(below, 90)))
     # decide on the smoothed image where it is noisy; locate the edge on the frame itself
     # (or, with noise, a lightly smoothed one): a blur moves a grain's half level
     if thresh < 8.0 * noise or raw_noise > 1.0:
@@ -186,7 +187,10 @@ def find_surface(frame, *, exclude_x=None, top_rows=None):
     fr = first[use]
     lev = np.max(np.stack([d[np.minimum(fr + i, h - 1), use] for i in range(5)]), axis=0)
     half = 0.5 * lev
-    row = fr.copy()
+    # the first row at or below the detection that reaches the half level (a noise
+    # spike that crossed the threshold above the edge does not decide)
+    reach = np.stack([d[np.minimum(fr + i, h - 1), use] > half for i in range(5)])
+    row = fr + np.argmax(reach, axis=0)
     for _ in range(3):  # step up while the pixel above is still beyond the half level
         up = (row > start) & (d[row - 1, use] > half)
         row = np.where(up, row - 1, row)

@@ -21,9 +21,10 @@ level :math:`I_o` just outside. A pixel of the edge band whose intensity is
 
 whatever the grain beside it (black, grey or a bright gap), because a pixel on
 a sharp edge, or a motion-blurred one, mixes the two levels linearly. A
-pixel more than 20% of the contrast beyond either level is no mix of the two
-(a dark gap beside a light grain, next to a mid-grey projectile) and is
-treated as a pixel without contrast. Inside
+direction whose edge band holds a pixel more than 10% of the contrast (plus
+the noise) beyond either level is no mix of the two (a gap lighter or darker
+than a mid-grey projectile, between it and a grain) and is treated as a
+direction without contrast. Inside
 the band the map is 1, outside it 0. The map's centroid is the disk's centre,
 and its sum the disk's area, :math:`\\pi R^2`, which gives the radius (the
 calibration) independently of blur. Directions where the edge has no contrast
@@ -96,7 +97,7 @@ class _Ring:
 
 
 _SLACK = 1.5
-_BEYOND = 0.2  # a band pixel more than this share of the contrast beyond a level is no mix
+_BEYOND = 0.1  # share of the contrast beyond a level (plus noise) that is no mix
 # edge band: from _IN px inside the radius to _OUT px outside (plus the blur); the
 # surroundings' level is sampled in the _OUT_W px beyond it
 _IN, _OUT, _OUT_W = 2.5, 1.5, 1.5
@@ -168,9 +169,15 @@ def coverage_map(win, valid, cx, cy, radius, *, blur=0.0, min_contrast=10.0, n_b
     raw = np.zeros_like(r)
     bb = b[band_good]
     raw[band_good] = (vals[band_good] - io[bb]) / contrast[bb]
-    # a pixel beyond either level is no mix of the two (a gap darker than a mid-grey
-    # projectile beside a light grain): it carries no information here
-    band_good &= (raw > -_BEYOND) & (raw < 1.0 + _BEYOND)
+    # a direction whose edge band holds a pixel beyond either level is no mix of the two
+    # (a gap lighter or darker than a mid-grey projectile, between it and a grain): its
+    # pixels carry no information here
+    beyond = _BEYOND + 0.75 * min_contrast / np.maximum(np.abs(contrast), 1e-6)
+    odd = band_good & ((raw < -beyond[b]) | (raw > 1.0 + beyond[b]))
+    if odd.any():
+        bad_bin = np.bincount(b[odd], minlength=n_bins) > 0
+        good_bin &= ~bad_bin
+        band_good &= ~bad_bin[b]
     mr[band_good] = np.clip(raw[band_good], 0.0, 1.0)
     fill = band & ~band_good
     mr[fill] = np.clip(radius - r[fill] + 0.5, 0.0, 1.0)

@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from granimpact.drawing import draw_disk as _draw_projectile
 from tracking import (
     find_surface,
     fit_free_fall,
@@ -11,7 +12,6 @@ from tracking import (
     savgol_derivatives,
     scale_from_radii,
 )
-from granimpact.drawing import draw_disk as _draw_projectile
 
 
 def _disk_image(x, y, r, *, shape=(90, 100), inside=40.0, outside=200.0):
