@@ -60,8 +60,9 @@ def track_videos(paths, options: TrackOptions | None = None, *, out, overlay=Fal
     Raises
     ------
     InputError
-        No paths, no ``fps`` for a first recording that holds none (the
-        message shows its container rate), or bad options.
+        No paths, no ``fps`` for a recording that holds none (the message
+        shows its container rate), an ``fps`` that contradicts a camera file's
+        own, or bad options; nothing is written then.
 
     Examples
     --------
@@ -76,8 +77,16 @@ def track_videos(paths, options: TrackOptions | None = None, *, out, overlay=Fal
     paths = [Path(p) for p in paths]
     if not paths:
         raise InputError("no video given; pass one or more videos or folders of frames.")
-    if opts.fps is None:
-        recording_rate(None, open_frames(paths[0]))
+    for p in paths:
+        # the recording rate is an option: missing, or contradicting a file's own, it stops
+        # everything before anything is written (an unreadable file fails on its own below)
+        try:
+            source = open_frames(p)
+        except InputError:
+            if len(paths) == 1:
+                raise  # the only input cannot be read: nothing to do, nothing written
+            continue
+        recording_rate(opts.fps, source)
     stems = [p.stem for p in paths]
     if len(set(stems)) != len(stems):
         dup = sorted({s for s in stems if stems.count(s) > 1})

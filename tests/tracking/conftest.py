@@ -1,9 +1,17 @@
-"""Shared synthetic footage for the tracking tests (rendered once per session)."""
+"""Shared synthetic footage for the tracking tests (rendered once per session).
+
+The tests also share small helpers (``_camera_files``) from this folder.
+"""
+
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from tracking.artificial import DropScene, render_drop
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 # A short drop on a small frame: 10 px/cm (the disk is 44.6 px across), 1000 fps,
 # 30 ms of free fall (the disk enters through the top edge), 80 ms of penetration.
