@@ -25,7 +25,7 @@ Each draw ends in one of four outcomes:
   > 1% off, impact > 3 tolerances off).
 
     .venv/bin/python benchmarks/robustness_tracking.py --draws 300 [--simulated 10]
-        [--out robustness.csv] [--seed0 0]
+        [--out robustness.csv] [--seed0 0] [--workers 2]
 """
 
 from __future__ import annotations
@@ -38,6 +38,7 @@ import sys
 import tempfile
 import time
 import warnings
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -162,6 +163,10 @@ def run_simulated(seed, work: Path):
     return res
 
 
+def _draw(job):
+    return run_scene(*job)
+
+
 def outcome(r) -> str:
     if not r["ok"]:
         return "stopped"
@@ -177,13 +182,15 @@ def main(argv=None):
     p.add_argument("--seed0", type=int, default=0)
     p.add_argument("--category", choices=CATEGORIES, default=None)
     p.add_argument("--out", default="robustness.csv", help="one row per draw")
+    p.add_argument("--workers", type=int, default=1, help="draws rendered and tracked at once")
     args = p.parse_args(argv)
     rows = []
     t_all = time.perf_counter()
-    for i in range(args.draws):
-        seed = args.seed0 + i
-        cat = args.category or CATEGORIES[i % len(CATEGORIES)]
-        scene, r = run_scene(seed, cat)
+    jobs = [(args.seed0 + i, args.category or CATEGORIES[i % len(CATEGORIES)])
+            for i in range(args.draws)]
+    pool = ProcessPoolExecutor(args.workers) if args.workers > 1 else None
+    done = pool.map(_draw, jobs) if pool else map(_draw, jobs)
+    for i, ((seed, cat), (scene, r)) in enumerate(zip(jobs, done)):
         r.update(category=cat, seed=seed, width=scene.width_px, height=scene.height_px,
                  px_per_cm=scene.px_per_cm, fps=scene.fps, v0=scene.v0_m_s,
                  rotation=scene.rotation_deg, marker=scene.marker, bits=scene.bit_depth)
@@ -196,6 +203,8 @@ def main(argv=None):
               f"{r.get('impact_frames', float('nan')):+.2f} sc "
               f"{100 * r.get('scale_rel', float('nan')):+.3f}% {r['reason'][:90]}",
               flush=True)
+    if pool:
+        pool.shutdown()
     with tempfile.TemporaryDirectory() as work:
         for j in range(args.simulated):
             r = run_simulated(args.seed0 + j, Path(work))
