@@ -7,6 +7,8 @@ checks that decide whether the trajectory may be written:
 
 - the free fall's g is 9.81 m/s^2 (a wrong sign, or a value a wrong
   recording rate explains, stops the run and says which rate gives 9.81);
+  once it is, v0 and the impact come from the free fall fitted again with
+  g known (two parameters), which a short fall needs;
 - the apparent diameter is constant (frames whose disk is more than 8% off
   are flagged ``diameter``);
 - the path is continuous (a frame more than max(1 px, 6 robust sigma) off a
@@ -164,6 +166,20 @@ def analyse(tracker, source, opts, fps, fps_source, name, warn):
     reason = _check_g(g_fit, g_err, fps, fps_source, opts, mpp)
     if reason:
         return pos, meta, None, f"{name}: {reason}"
+    if g_err > G_TOLERANCE * G_M_S2:
+        warn.append(f"{name}: the free fall is too short to check the recording rate and the "
+                    f"scale (g = {g_fit:.1f} +- {g_err:.1f} m/s^2); v0 and the impact take "
+                    f"g = {G_M_S2} as known")
+    # v0 and the impact from the free fall with g known (two parameters, not three): the
+    # free fit above is the check of the rate and the scale
+    ff_g = fit_free_fall(frames[fit_rows], bottom[fit_rows], surface_y_px=surface_v,
+                         surface_err_px=surf_err, guard_px=guard,
+                         g_px_per_frame2=G_M_S2 / (mpp * fps**2))
+    if ff_g:
+        meta["free_fall_free_g"] = {"impact_frame": ff.impact_frame,
+                                    "v0_m_s": ff.v0_px_per_frame * mpp * fps,
+                                    "rms_px": ff.rms_px}
+        ff = ff_g
     v0 = ff.v0_px_per_frame * mpp * fps
     v0_fit_err = ff.v0_px_per_frame_err * mpp * fps
     rel_scale = scale.m_per_px_err / mpp if mpp else 0.0

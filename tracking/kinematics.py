@@ -84,7 +84,7 @@ class FreeFall:
 
 
 def fit_free_fall(frames, bottom_px, *, surface_y_px, surface_err_px=0.0, guard_px=2.0,
-                  min_points=5):
+                  min_points=5, g_px_per_frame2=None):
     """Fit the free fall before impact and find the impact frame.
 
     Parameters
@@ -102,6 +102,11 @@ def fit_free_fall(frames, bottom_px, *, surface_y_px, surface_err_px=0.0, guard_
         left out of the free-fall fit.
     min_points : int
         Fewest frames a fit needs.
+    g_px_per_frame2 : float, optional
+        Gravity in px/frame^2, when known: then only ``c0`` and ``c1`` are
+        fitted (``c2 = g / 2``), which gives v0 and the impact far more
+        precisely over a short fall; ``g_px_per_frame2`` of the result is the
+        one given, with no error.
 
     Returns
     -------
@@ -145,13 +150,23 @@ def fit_free_fall(frames, bottom_px, *, surface_y_px, surface_err_px=0.0, guard_
             break
         kp, bp = kp[later], bp[later]
     x = kp - k_ref
-    A = np.column_stack([np.ones_like(x), x, x * x])
-    coef, *_ = np.linalg.lstsq(A, bp, rcond=None)
-    res = bp - A @ coef
-    dof = max(len(bp) - 3, 1)
-    s2 = float(res @ res) / dof
-    s2 = max(s2, 1e-6)
-    cov = s2 * np.linalg.inv(A.T @ A)
+    if g_px_per_frame2 is None:
+        A = np.column_stack([np.ones_like(x), x, x * x])
+        coef, *_ = np.linalg.lstsq(A, bp, rcond=None)
+        res = bp - A @ coef
+        dof = max(len(bp) - 3, 1)
+        s2 = max(float(res @ res) / dof, 1e-6)
+        cov = s2 * np.linalg.inv(A.T @ A)
+    else:
+        half_g = 0.5 * float(g_px_per_frame2)
+        A = np.column_stack([np.ones_like(x), x])
+        c01, *_ = np.linalg.lstsq(A, bp - half_g * x * x, rcond=None)
+        coef = np.array([c01[0], c01[1], half_g])
+        res = bp - half_g * x * x - A @ c01
+        dof = max(len(bp) - 2, 1)
+        s2 = max(float(res @ res) / dof, 1e-6)
+        cov = np.zeros((3, 3))
+        cov[:2, :2] = s2 * np.linalg.inv(A.T @ A)
     c0, c1, c2 = coef
     # root of c0 + c1 x + c2 x^2 = S nearest the last free-fall frame, moving forward
     roots = np.roots([c2, c1, c0 - surface_y_px]) if abs(c2) > 1e-12 else np.array(
