@@ -4,7 +4,7 @@ Each draw is a drop rendered by :func:`tracking.random_scene` over the space of
 footage a lab films (grey levels in any order, illumination, noise, blur,
 compression, frame sizes, scales, rates, v0 0.5-4 m/s, rotation, lattice and
 disordered beds, ejecta, markers and highlights), or, for the ``simulated``
-category, a small bed simulated by ``granimpact simulate --frames`` and filmed
+category (run first), a small bed simulated by ``granimpact simulate --frames`` and filmed
 by ``granimpact footage`` (the simulator's own grains and motion; the truth is
 the footage's sidecar). Every draw is tracked with no hint but what a user
 would know: the rate only where the file does not hold it, the surface row
@@ -163,6 +163,16 @@ def run_simulated(seed, work: Path):
     return res
 
 
+COLUMNS = ("category", "seed", "outcome", "ok", "flagged", "meets", "gross", "rms_px", "max_px",
+           "target", "tracked", "v0_rel", "impact_frames", "impact_tol", "scale_rel", "g",
+           "rotation_deg", "flagged_frames", "width", "height", "px_per_cm", "fps", "v0",
+           "rotation", "marker", "bits", "n", "wall_s", "reason")
+
+
+def _row(r):
+    return pd.DataFrame([r]).reindex(columns=COLUMNS)
+
+
 def _draw(job):
     return run_scene(*job)
 
@@ -183,9 +193,28 @@ def main(argv=None):
     p.add_argument("--category", choices=CATEGORIES, default=None)
     p.add_argument("--out", default="robustness.csv", help="one row per draw")
     p.add_argument("--workers", type=int, default=1, help="draws rendered and tracked at once")
+    p.add_argument("--table-from", metavar="CSV", help="print the table of a run's rows "
+                   "(also of a run stopped early) and exit")
     args = p.parse_args(argv)
+    if args.table_from:
+        df = pd.read_csv(args.table_from)
+        df["ok"] = df["ok"].astype(str).eq("True")
+        print(f"{len(df)} draws from {args.table_from}\n")
+        return table(df)
     rows = []
     t_all = time.perf_counter()
+    with tempfile.TemporaryDirectory() as work:
+        for j in range(args.simulated):
+            r = run_simulated(args.seed0 + j, Path(work))
+            r["outcome"] = outcome(r)
+            rows.append(r)
+            _row(r).to_csv(args.out, mode="a" if rows[:-1] else "w", header=not rows[:-1],
+                           index=False)
+            print(f"sim {j + 1:3d}: {r['outcome']:16s} rms {r.get('rms_px', float('nan')):.3f}"
+                  f" v0 {100 * r.get('v0_rel', float('nan')):+.2f}% imp "
+                  f"{r.get('impact_frames', float('nan')):+.2f} sc "
+                  f"{100 * r.get('scale_rel', float('nan')):+.3f}% {r['reason'][:90]}",
+                  flush=True)
     jobs = [(args.seed0 + i, args.category or CATEGORIES[i % len(CATEGORIES)])
             for i in range(args.draws)]
     pool = ProcessPoolExecutor(args.workers) if args.workers > 1 else None
@@ -196,6 +225,8 @@ def main(argv=None):
                  rotation=scene.rotation_deg, marker=scene.marker, bits=scene.bit_depth)
         r["outcome"] = outcome(r)
         rows.append(r)
+        _row(r).to_csv(args.out, mode="a" if rows[:-1] else "w", header=not rows[:-1],
+                       index=False)
         print(f"{i + 1:4d} {cat:12s} seed {seed:4d} {scene.width_px}x{scene.height_px} "
               f"{scene.px_per_cm:5.1f} px/cm {scene.fps:6.0f} fps v0 {scene.v0_m_s:4.2f}: "
               f"{r['outcome']:16s} rms {r.get('rms_px', float('nan')):.3f} v0 "
@@ -205,27 +236,23 @@ def main(argv=None):
               flush=True)
     if pool:
         pool.shutdown()
-    with tempfile.TemporaryDirectory() as work:
-        for j in range(args.simulated):
-            r = run_simulated(args.seed0 + j, Path(work))
-            r["outcome"] = outcome(r)
-            rows.append(r)
-            print(f"sim {j + 1:3d}: {r['outcome']:16s} rms {r.get('rms_px', float('nan')):.3f}"
-                  f" v0 {100 * r.get('v0_rel', float('nan')):+.2f}% imp "
-                  f"{r.get('impact_frames', float('nan')):+.2f} sc "
-                  f"{100 * r.get('scale_rel', float('nan')):+.3f}% {r['reason'][:90]}",
-                  flush=True)
-    df = pd.DataFrame(rows)
+    df = pd.concat([_row(r) for r in rows], ignore_index=True)
     df.to_csv(args.out, index=False)
     print(f"\nmachine: {platform.processor() or platform.machine()}, "
           f"{time.perf_counter() - t_all:.0f} s; one row per draw in {args.out}\n")
+    table(df)
+
+
+def table(df):
+    """Print the table by category of a benchmark's rows."""
     print("| category | draws | meets all | flagged | stopped | wrong, unflagged (gross) | "
           "median centre RMS px | misses: centre, tracked, v0, impact, scale |")
     print("|---|---|---|---|---|---|---|---|")
     for cat, g in [*df.groupby("category", sort=False), ("all", df)]:
         oc = g["outcome"].value_counts()
         ok = g[g["ok"]]
-        gross = int((g["outcome"].eq("wrong, unflagged") & g.get("gross", False)).sum())
+        gross = int((g["outcome"].eq("wrong, unflagged")
+                     & g["gross"].astype(str).eq("True")).sum())
         miss = [int((ok["rms_px"] > ok["target"]).sum()), int((ok["tracked"] < 0.99).sum()),
                 int((ok["v0_rel"].abs() > 0.005).sum()),
                 int((ok["impact_frames"].abs() > ok["impact_tol"]).sum()),

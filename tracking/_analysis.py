@@ -15,7 +15,10 @@ checks that decide whether the trajectory may be written:
   local parabola through its neighbours, or farther from the previous frame
   than the motion allows, is flagged ``jump``);
 - the projectile is followed to the end (frames where it is in view but not
-  found are counted).
+  found are counted);
+- the centre is precise among the grains: its scatter about a local
+  parabola after impact is below 0.08 px (else a warning; a bias that does not
+  scatter is not seen by this check).
 
 Flagged frames keep their pixel position but get no depth. When more than
 5% of the frames from the first detection on are flagged, or g fails, the
@@ -51,6 +54,9 @@ ROUGH = 0.5
 """Largest roughness of the surface found, in projectile radii, that is trusted (a bed's
 surface is rough by about a grain's radius: 0.1 of the paper's projectile's, 0.35 of the
 small one of the simulator's tiny preset)."""
+
+MAX_SCATTER = 0.08
+"""Largest frame-to-frame scatter of the centre after impact, px, that passes unflagged."""
 
 G_TOLERANCE = 0.05
 """Relative departure of the free fall's g from 9.81 m/s^2 beyond which the run stops."""
@@ -211,9 +217,17 @@ def analyse(tracker, source, opts, fps, fps_source, name, warn):
         "free_fall_rms": {"passed": ff.rms_px < 1.0, "value_px": ff.rms_px,
                           "limit": "below 1 px"},
     }
+    scatter = _scatter(frames, x, y, np.isin(flags, ("ok", "low_contrast")) & (frames > k0 + 2))
+    checks["precision"] = {"passed": not scatter > MAX_SCATTER, "value_px": scatter,
+                           "limit": f"scatter about a smooth path after impact below "
+                                    f"{MAX_SCATTER} px"}
     meta["checks"] = checks
     meta["flagged_frames"] = n_flagged
     meta["trusted"] = n_flagged <= MAX_FLAGGED * n_span and checks["free_fall_rms"]["passed"]
+    meta["centre_scatter_px"] = scatter
+    if not checks["precision"]["passed"]:
+        warn.append(f"{name}: among the grains the centre scatters by {scatter:.2f} px about a "
+                    "smooth path (frame to frame); expect errors of that size or more there")
     if not meta["trusted"]:
         what = "; ".join(f"{k}: {_said(k, c)}" for k, c in checks.items() if not c["passed"])
         return pos, meta, None, (
@@ -301,6 +315,19 @@ def _check_g(g_fit, g_err, fps, fps_source, opts, mpp):
             f"{100 * (g_fit / G_M_S2 - 1):+.0f}% from {G_M_S2}; a recording rate of "
             f"{right:.4g} fps would give {G_M_S2}: check --fps (or {scale}); no trajectory "
             "was written")
+
+
+def _scatter(frames, x, y, use, window=9):
+    """RMS distance of the centres from a local parabola (runs of ``window`` frames), px."""
+    idx = np.flatnonzero(use & np.isfinite(x))
+    if len(idx) < window:
+        return float("nan")
+    res = []
+    for run in np.split(idx, np.flatnonzero(np.diff(frames[idx]) > 1) + 1):
+        if len(run) >= window:
+            res.append(np.hypot(x[run] - savgol_filter(x[run], window, 2),
+                                y[run] - savgol_filter(y[run], window, 2)))
+    return float(np.sqrt(np.mean(np.concatenate(res) ** 2))) if res else float("nan")
 
 
 def _jumps(frames, x, y, use, k0, *, v_max):

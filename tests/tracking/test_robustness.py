@@ -1,0 +1,109 @@
+"""A fixed sample of the robustness benchmark's random draws: one per category.
+
+benchmarks/robustness_tracking.py runs hundreds of draws; here each category
+of :func:`tracking.random_scene` contributes one, chosen by a rule that looks
+only at its size (the first seed from 1000 + 100 i whose frame is at most
+320 x 240 px, with at most 120 frames, to keep the suite fast), never at how
+it tracks. Every draw must end with a trajectory that meets the targets, or
+be flagged or stopped with a reason: never a trajectory that misses a target
+with nothing flagged. Where a sampled draw misses a target, the test that
+says so is marked as a known failure with the numbers measured, so the
+suite shows it rather than hides it.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+from granimpact.errors import InputError
+from tracking import TrackOptions, render_drop, track_frames
+from tracking.artificial import CATEGORIES, random_scene
+
+TARGET_RMS = {"clean": 0.1, "grains": 0.15, "defects": 0.3}
+MAX_FRAMES = 120
+
+
+def _pick(category):
+    base = 1000 + 100 * CATEGORIES.index(category)
+    for seed in range(base, base + 100):
+        s = random_scene(seed, category, max_frames=MAX_FRAMES)
+        if s.width_px * s.height_px <= 320 * 240 and s.n_frames <= MAX_FRAMES:
+            return s
+    raise AssertionError(f"no small draw in {category}")  # pragma: no cover
+
+
+def _target(scene):
+    if scene.noise > 0 or scene.exposure > 0 or scene.jpeg_quality is not None:
+        return TARGET_RMS["defects"]
+    return TARGET_RMS["grains"] if scene.grains else TARGET_RMS["clean"]
+
+
+@pytest.fixture(scope="module", params=CATEGORIES)
+def draw(request):
+    scene = _pick(request.param)
+    frames, truth = render_drop(scene)
+    if scene.bit_depth == 12:
+        frames = frames.astype(np.float32) * np.float32(255 / 4095)
+    a = truth.attrs
+    opts = TrackOptions(fps=scene.fps, **({} if scene.grains else
+                                          {"surface_y_px": a["surface_y_px"]}))
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            result = track_frames(frames, opts)
+    except InputError as exc:  # a stop with a reason is an allowed outcome
+        result = exc
+    return request.param, scene, truth, result
+
+
+def _misses(scene, truth, result):
+    """The targets a written trajectory misses, with the measured values."""
+    a = truth.attrs
+    d = result.trajectory.data
+    m = result.meta
+    found = d["found"].to_numpy() & np.isfinite(d["x_px"].to_numpy())
+    err = np.hypot(d["x_px"] - truth["x_px"], d["y_px"] - truth["y_px"]).to_numpy()
+    rms = float(np.sqrt(np.mean(err[found] ** 2)))
+    in_view = truth["in_view"].to_numpy()
+    v_px = a["v0_m_s"] / a["m_per_px"] / a["fps"]
+    out = {}
+    if rms > _target(scene):
+        out["centre RMS px"] = rms
+    if found[in_view].mean() < 0.99:
+        out["tracked"] = float(found[in_view].mean())
+    if abs(m["v0_m_s"] / a["v0_m_s"] - 1) > 0.005:
+        out["v0 error"] = m["v0_m_s"] / a["v0_m_s"] - 1
+    if abs(m["impact_frame"] - a["impact_frame"]) > max(0.5, 1.0 / v_px):
+        out["impact frames"] = m["impact_frame"] - a["impact_frame"]
+    if abs(m["m_per_px"] / a["m_per_px"] - 1) > 0.003:
+        out["scale error"] = m["m_per_px"] / a["m_per_px"] - 1
+    return out
+
+
+def test_never_a_wrong_trajectory_without_a_flag(draw):
+    category, scene, truth, result = draw
+    if isinstance(result, InputError):
+        assert len(str(result).splitlines()) == 1
+        return
+    if not result.ok:
+        assert result.reason and result.positions is not None
+        return
+    misses = _misses(scene, truth, result)
+    assert not misses or result.flagged, (category, misses)
+
+
+# measured on the development machine: the sampled draws of these categories miss a
+# target (all flagged, so the test above holds); the benchmark's table has the rates
+KNOWN = {}
+
+
+def test_meets_every_target(draw, request):
+    category, scene, truth, result = draw
+    if category in KNOWN:
+        request.applymarker(pytest.mark.xfail(strict=True, reason=KNOWN[category]))
+    assert not isinstance(result, InputError), str(result)
+    assert result.ok, result.reason
+    assert not _misses(scene, truth, result)
