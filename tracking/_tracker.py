@@ -33,36 +33,43 @@ _SETTLE = 5  # clean frames after which the measured radius is trusted
 _FOUND = ("ok", "edge", "low_contrast")
 
 
+def check_hints(opts: TrackOptions, shape):
+    """The region of interest ``(x0, y0, x1, y1)``; InputError if a hint misses the frame."""
+    H, W = shape
+    x0, y0, x1, y1 = opts.roi or (0, 0, W, H)
+    if x1 > W or y1 > H:
+        raise InputError(
+            f"--roi {x0},{y0},{x1},{y1} reaches outside the frame, which is {W}x{H} px; "
+            f"pass a region within 0,0,{W},{H}.")
+    if min(x1 - x0, y1 - y0) < 16:
+        raise InputError(f"--roi {x0},{y0},{x1},{y1} is only {x1 - x0}x{y1 - y0} px; pass a "
+                         "region that holds the projectile's whole path and the bed's top.")
+    if opts.start_xy is not None:
+        sx, sy = opts.start_xy
+        if not (0 <= sx <= W - 1 and 0 <= sy <= H - 1):
+            raise InputError(
+                f"--start-xy {sx:g},{sy:g} is outside the frame, which is {W}x{H} px "
+                f"(x 0-{W - 1}, y 0-{H - 1}); pass the projectile's centre in frame "
+                f"{opts.start_frame or 0} in pixels.")
+        if not (x0 <= sx < x1 and y0 <= sy < y1):
+            raise InputError(
+                f"--start-xy {sx:g},{sy:g} is outside --roi {x0},{y0},{x1},{y1}; widen the "
+                "region or correct the point.")
+    return x0, y0, x1, y1
+
+
 class _Tracker:
     """Per-frame state of the tracking pass."""
 
     def __init__(self, opts: TrackOptions, shape):
         self.opts = opts
-        H, W = shape
-        x0, y0, x1, y1 = opts.roi or (0, 0, W, H)
-        if x1 > W or y1 > H:
-            raise InputError(
-                f"--roi {x0},{y0},{x1},{y1} reaches outside the frame, which is {W}x{H} px; "
-                f"pass a region within 0,0,{W},{H}.")
-        if min(x1 - x0, y1 - y0) < 16:
-            raise InputError(f"--roi {x0},{y0},{x1},{y1} is only {x1 - x0}x{y1 - y0} px; pass a "
-                             "region that holds the projectile's whole path and the bed's top.")
+        x0, y0, x1, y1 = check_hints(opts, shape)
         self.ox, self.oy = x0, y0
         self.h, self.w = y1 - y0, x1 - x0
         self.start_frame = opts.start_frame or 0
         self.start_xy = None
         if opts.start_xy is not None:
-            sx, sy = opts.start_xy
-            if not (0 <= sx <= W - 1 and 0 <= sy <= H - 1):
-                raise InputError(
-                    f"--start-xy {sx:g},{sy:g} is outside the frame, which is {W}x{H} px "
-                    f"(x 0-{W - 1}, y 0-{H - 1}); pass the projectile's centre in frame "
-                    f"{self.start_frame} in pixels.")
-            if not (x0 <= sx < x1 and y0 <= sy < y1):
-                raise InputError(
-                    f"--start-xy {sx:g},{sy:g} is outside --roi {x0},{y0},{x1},{y1}; widen the "
-                    "region or correct the point.")
-            self.start_xy = (sx - x0, sy - y0)
+            self.start_xy = (opts.start_xy[0] - x0, opts.start_xy[1] - y0)
         self.surface = None
         self.radius = None
         self.radius_given = None
@@ -233,7 +240,9 @@ class _Tracker:
                                  f"{self.radius:.1f} px is centred there")
             return self._record(k, "not_found")
         self._accept(k, frame, ref, np.nan, self._gain(frame))
-        if self.appearance is None:
+        if not self.history:
+            self.start_failed = "the disk there is mostly out of view"
+        elif self.appearance is None:
             self.appearance = Appearance(frame, ref.x, ref.y, self.radius,
                                          contrast=self.contrast, gain=self._gain(frame))
 

@@ -14,6 +14,7 @@ from tqdm import tqdm
 from granimpact.errors import InputError
 from granimpact.formats import write_json
 from granimpact.validation import whole
+from tracking._tracker import check_hints
 from tracking.frames import TrackingWarning, open_frames
 from tracking.options import TrackOptions, with_overrides
 from tracking.result import TrackResult
@@ -27,7 +28,8 @@ def _worker(path, out, overlay, options):
             warnings.simplefilter("ignore", TrackingWarning)
             return track_video(path, options, out=out, overlay=overlay)
     except InputError as exc:
-        return TrackResult(name=Path(path).stem, ok=False, reason=str(exc))
+        return TrackResult(name=Path(path).stem, ok=False, reason=str(exc),
+                           meta={"input_error": True})
 
 
 def track_videos(paths, options: TrackOptions | None = None, *, out, overlay=False,
@@ -78,8 +80,9 @@ def track_videos(paths, options: TrackOptions | None = None, *, out, overlay=Fal
     if not paths:
         raise InputError("no video given; pass one or more videos or folders of frames.")
     for p in paths:
-        # the recording rate is an option: missing, or contradicting a file's own, it stops
-        # everything before anything is written (an unreadable file fails on its own below)
+        # the recording rate and the hints are options: missing, contradicting a file's own
+        # rate or outside a frame, they stop everything before anything is written (an
+        # unreadable file fails on its own below)
         try:
             source = open_frames(p)
         except InputError:
@@ -87,6 +90,7 @@ def track_videos(paths, options: TrackOptions | None = None, *, out, overlay=Fal
                 raise  # the only input cannot be read: nothing to do, nothing written
             continue
         recording_rate(opts.fps, source)
+        check_hints(opts, source.shape)
     stems = [p.stem for p in paths]
     if len(set(stems)) != len(stems):
         dup = sorted({s for s in stems if stems.count(s) > 1})
@@ -95,7 +99,7 @@ def track_videos(paths, options: TrackOptions | None = None, *, out, overlay=Fal
             "Rename one or track them into different --out folders."
         )
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    out.mkdir(parents=True, exist_ok=True)  # (removed again if it stays empty)
     n_workers = max(1, min(workers, len(paths), os.cpu_count() or 1))
     bar = tqdm(total=len(paths), desc="track", unit="video", file=sys.stderr,
                disable=not (progress and sys.stderr.isatty()))
@@ -114,6 +118,11 @@ def track_videos(paths, options: TrackOptions | None = None, *, out, overlay=Fal
                     bar.update(1)
     finally:
         bar.close()
+    if len(paths) == 1 and results[0].meta.get("input_error"):
+        # the one input could not be used: a one-line error, and nothing written
+        if not any(out.iterdir()):
+            out.rmdir()
+        raise InputError(results[0].reason)
     manifest = {
         "command": "track",
         "options": {**asdict(opts), "overlay": overlay},

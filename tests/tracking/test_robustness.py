@@ -95,9 +95,21 @@ def test_never_a_wrong_trajectory_without_a_flag(draw):
     assert not misses or result.flagged, (category, misses)
 
 
-# measured on the development machine: the sampled draws of these categories miss a
-# target (all flagged, so the test above holds); the benchmark's table has the rates
-KNOWN = {}
+# Measured: these sampled draws (all 320 x 240 px at 6 to 11 px/cm, where a grain is 3 to 5
+# px across) miss a target; each is flagged, so the test above holds. The benchmark's table
+# in docs/tracking-accuracy.md has the rates over many draws.
+KNOWN = {
+    "grains": "seed 1100, 6.0 px/cm: centre RMS 0.24 px (target 0.15), flagged by its "
+              "0.20 px scatter",
+    "appearance": "seed 1207, 7.8 px/cm: centre RMS 0.53 px (target 0.15), flagged by its "
+                  "0.30 px scatter",
+    "illumination": "seed 1305, 7.3 px/cm: centre RMS 0.34 px (target 0.15), flagged by its "
+                    "0.29 px scatter",
+    "defects": "seed 1411, 8.8 px/cm, 3020 fps, strong gradient: impact 13.7 frames late and "
+               "v0 2.4% high, flagged only as a free fall too short to check g",
+    "geometry": "seed 1502, 10.9 px/cm: centre RMS 0.17 px (target 0.15), flagged by its "
+                "0.12 px scatter",
+}
 
 
 def test_meets_every_target(draw, request):

@@ -1,0 +1,120 @@
+"""TrackOptions, the hints a person gives (--start-frame/--start-xy, --roi, --rotation-deg)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from granimpact.cli import main
+from granimpact.errors import InputError
+from tracking import TrackOptions, render_drop, track_frames, write_video
+
+
+def test_options_read_numbers_and_refuse_the_rest():
+    o = TrackOptions(fps="2000", px_per_cm="12.5", start_xy="10,20", roi=(0, 0, 64, 48.0))
+    assert (o.fps, o.px_per_cm, o.start_xy, o.roi) == (2000.0, 12.5, (10.0, 20.0),
+                                                        (0, 0, 64, 48))
+    for bad in (dict(fps="abc"), dict(fps=-240), dict(savgol_window=8),
+                dict(savgol_window="x"), dict(min_score=1.5), dict(start_xy=(1, 2, 3)),
+                dict(roi=(10, 10, 5, 20)), dict(rotation_deg="north"), dict(polarity="grey"),
+                dict(start_frame=-1), dict(diameter_m=None)):
+        with pytest.raises(InputError):
+            TrackOptions(**bad)
+    with pytest.raises(InputError, match="Did you mean `px_per_cm`"):
+        o.replace(px_per_cmm=3)
+    with pytest.raises(AttributeError):
+        o.fps = 3  # frozen
+
+
+@pytest.fixture(scope="module")
+def dark_drop(small):
+    return render_drop(small, n_frames=80, seed=31)
+
+
+@pytest.fixture(scope="module")
+def clip(tmp_path_factory, dark_drop):
+    frames, truth = dark_drop
+    path = tmp_path_factory.mktemp("hints") / "drop.avi"
+    write_video(frames, path, fps=30.0, quality=95)
+    return path, truth
+
+
+def _one_line_error(argv, capsys, *words):
+    rc = main(argv)
+    err = capsys.readouterr().err
+    assert rc == 2 and len(err.strip().splitlines()) == 1 and "Traceback" not in err, err
+    for w in words:
+        assert w in err, err
+    return err
+
+
+def test_start_xy_outside_the_frame(clip, tmp_path, capsys):
+    path, _ = clip
+    out = tmp_path / "o"
+    _one_line_error(["track", str(path), "--fps", "1000", "--out", str(out), "--start-xy",
+                     "250,40"], capsys, "--start-xy 250,40", "outside the frame", "200x290")
+    _one_line_error(["track", str(path), "--fps", "1000", "--out", str(out), "--start-xy",
+                     "250"], capsys, "--start-xy")
+    assert not out.exists()
+
+
+def test_a_roi_that_excludes_the_projectile(clip, tmp_path, capsys):
+    path, _ = clip
+    out = tmp_path / "o"
+    _one_line_error(["track", str(path), "--fps", "1000", "--out", str(out), "--roi",
+                     "0,150,60,290"], capsys, "--roi 0,150,60,290")
+    _one_line_error(["track", str(path), "--fps", "1000", "--out", str(out), "--roi",
+                     "0,0,400,290"], capsys, "outside the frame")
+    assert not out.exists()
+
+
+def test_a_roi_keeps_the_frame_pixels(dark_drop, small):
+    frames, truth = dark_drop
+    full = track_frames(frames, fps=small.fps)
+    part = track_frames(frames, fps=small.fps, roi=(20, 0, 190, 290))
+    assert full.ok and part.ok
+    d1, d2 = full.trajectory.data, part.trajectory.data
+    both = d1["found"].to_numpy() & d2["found"].to_numpy()
+    assert both.sum() > 60
+    assert np.allclose(d1["x_px"][both], d2["x_px"][both], atol=0.02)
+    assert part.meta["v0_m_s"] == pytest.approx(full.meta["v0_m_s"], rel=1e-3)
+
+
+def test_start_xy_gets_going_where_the_automatic_start_fails(dark_drop, small):
+    frames, truth = dark_drop
+    # told to look for a projectile brighter than the backdrop, the automatic start
+    # finds nothing: the projectile is dark
+    with pytest.raises(InputError, match="not found in any"):
+        track_frames(frames, fps=small.fps, polarity="bright")
+    k = 12
+    x, y = truth["x_px"].iat[k] + 2.3, truth["y_px"].iat[k] - 1.8  # a person's click
+    r = track_frames(frames, fps=small.fps, polarity="bright", start_frame=k,
+                     start_xy=(x, y))
+    assert r.ok, r.reason
+    d = r.trajectory.data
+    assert (d["flag"].to_numpy()[:k] == "before_start").all()
+    assert r.meta["v0_m_s"] == pytest.approx(truth.attrs["v0_m_s"], rel=0.005)
+    # a point where there is no projectile says so
+    with pytest.raises(InputError, match="not found at --start-xy"):
+        track_frames(frames, fps=small.fps, start_frame=k, start_xy=(20.0, 20.0),
+                     px_per_cm=small.px_per_cm)
+
+
+@pytest.mark.parametrize("angle", [2.5, -1.7])
+def test_a_rotated_camera_gives_depth_along_gravity(small, angle):
+    frames, truth = render_drop(small, n_frames=90, seed=41, rotation_deg=angle)
+    r = track_frames(frames, fps=small.fps)
+    assert r.ok, r.reason
+    rot = r.meta["rotation"]
+    assert rot["angle_deg"] == pytest.approx(angle, abs=0.15)
+    assert r.meta["surface_tilt_deg"] == pytest.approx(-angle, abs=0.5) or \
+        r.meta["surface_tilt_deg"] == pytest.approx(angle, abs=0.5)
+    d = r.trajectory.data
+    ok = d["found"].to_numpy() & ~truth["at_edge"].to_numpy()
+    err = d["y_m"].to_numpy()[ok] - truth["y_m"].to_numpy()[ok]
+    assert np.sqrt(np.nanmean(err**2)) < 1.0 * truth.attrs["m_per_px"]
+    assert r.meta["v0_m_s"] == pytest.approx(truth.attrs["v0_m_s"], rel=0.005)
+    # given, the angle is used as it is
+    g = track_frames(frames, fps=small.fps, rotation_deg=angle)
+    assert g.meta["rotation"]["source"] == "given"
+    assert g.meta["rotation"]["angle_deg"] == angle
