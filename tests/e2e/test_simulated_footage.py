@@ -7,6 +7,7 @@ import pytest
 
 import tracking
 from granimpact.cli import main
+from granimpact.constants import D_LARGE_M
 
 
 @pytest.fixture(scope="module")
@@ -50,6 +51,40 @@ def test_tracker_recovers_the_simulated_path(film):
     # and the speed at first contact is the simulation's v0
     assert c1 * truth["fps"] / (truth["px_per_cm"] * 100) == pytest.approx(truth["v0_m_s"],
                                                                         rel=1e-3)
+
+
+def test_granimpact_track_reads_granimpact_footage(film, tmp_path, capsys):
+    """The round trip by the command line, with nothing given but the rate and the disk."""
+    video, truth = film
+    from granimpact.formats import read_trajectory
+
+    rc = main(["track", str(video), "--fps", f"{truth['fps']:g}", "--diameter-cm",
+               f"{truth['diameter_m'] * 100:g}", "--out", str(tmp_path), "--no-progress"])
+    assert rc == 0, capsys.readouterr().err
+    traj = read_trajectory(tmp_path / "drop.csv")
+    m = traj.meta
+    # the scale from the projectile's own diameter, the surface found in the first frame
+    assert m["m_per_px"] == pytest.approx(0.01 / truth["px_per_cm"], rel=0.003)
+    # the simulation's surface is the mean of the highest grain top per bin one large
+    # grain wide; the tracker's the mean top of every column, dips between grains included:
+    # lower, by less than a grain
+    d_large_px = D_LARGE_M * 100 * truth["px_per_cm"]
+    assert 0 <= m["surface_y_px"] - truth["surface_y_px"] <= d_large_px
+    assert m["g_fit_m_s2"] == pytest.approx(9.81, rel=0.05)
+    d = traj.data
+    ok = np.isfinite(d["y_px"].to_numpy())
+    f = d["frame"].to_numpy()[ok].astype(int)
+    tx, ty = np.array(truth["truth"]["x_px"]), np.array(truth["truth"]["y_px"])
+    err = np.hypot(d["x_px"].to_numpy()[ok] - tx[f], d["y_px"].to_numpy()[ok] - ty[f])
+    assert np.sqrt(np.mean(err**2)) < 0.3
+    # v0 as the tracker defines it: the true free fall's speed where it meets the surface
+    # line found (the simulation's first contact is with the highest grain, earlier)
+    k0 = truth["impact_frame"]
+    radius_px = truth["diameter_m"] / 2 * truth["px_per_cm"] * 100
+    c2, c1, c0 = np.polyfit(np.arange(k0 + 1) - k0, ty[: k0 + 1] + radius_px, 2)
+    x = (-c1 + np.sqrt(c1**2 - 4 * c2 * (c0 - m["surface_y_px"]))) / (2 * c2)
+    v_true = (c1 + 2 * c2 * x) * truth["fps"] / (truth["px_per_cm"] * 100)
+    assert m["v0_m_s"] == pytest.approx(v_true, rel=0.01)
 
 
 def test_footage_needs_recorded_frames(tmp_path, capsys):
