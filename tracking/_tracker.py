@@ -106,13 +106,10 @@ class _Tracker:
             (k0, x0, y0), (k1, x1, y1) = self.history[-3], self.history[-2]
             if kl - k0 <= 4 and k - kl <= 3:
                 # constant acceleration through the last three found frames
-                t = np.array([k0, k1, kl], float) - kl
-                cx = np.polyfit(t, [x0, x1, xl], 2)
-                cy = np.polyfit(t, [y0, y1, yl], 2)
                 dt = k - kl
-                vx, vy = cx[1] + 2 * cx[0] * dt, cy[1] + 2 * cy[0] * dt
-                return (float(np.polyval(cx, dt)), float(np.polyval(cy, dt)),
-                        math.hypot(vx, vy))
+                (px, vx), (py, vy) = (_parabola(k0 - kl, k1 - kl, a, b, c, dt)
+                                      for a, b, c in ((x0, x1, xl), (y0, y1, yl)))
+                return px, py, math.hypot(vx, vy)
         if len(self.history) >= 2:
             k1, x1, y1 = self.history[-2]
             dk = kl - k1
@@ -298,6 +295,15 @@ class _Tracker:
     def positions(self):
         return pd.DataFrame(self.rows, columns=["frame", "x_px", "y_px", "found", "flag",
                                                 "score", "contrast", "radius_px"])
+
+
+def _parabola(t0, t1, f0, f1, f2, t):
+    """Value and slope at ``t`` of the parabola through (t0, f0), (t1, f1), (0, f2)."""
+    d0 = (f0 - f2) / t0
+    d1 = (f1 - f2) / t1
+    a = (d0 - d1) / (t0 - t1)
+    b = d0 - a * t0
+    return f2 + b * t + a * t * t, b + 2 * a * t
 
 
 def _edge_contrast(frame, x, y, radius):

@@ -91,7 +91,10 @@ def backdrop_model(region, *, degree=3, step=None):
     for _ in range(4):
         if keep.sum() < len(powers) * 3:
             break
-        coef, *_ = np.linalg.lstsq(A[keep], v[keep], rcond=None)
+        Ak = A[keep]
+        # normal equations: the design is small and well conditioned on [-1, 1], and
+        # LAPACK's least squares costs fifty times as much here
+        coef = np.linalg.solve(Ak.T @ Ak, Ak.T @ v[keep])
         res = v - A @ coef
         sigma = 1.4826 * float(np.median(np.abs(res[keep])))
         keep = np.abs(res) < max(3.0 * sigma, 2.0)
