@@ -13,6 +13,7 @@ per measurement, with the CPU.
 import argparse
 import os
 import platform
+import subprocess
 import time
 import warnings
 from pathlib import Path
@@ -55,13 +56,14 @@ def main(argv=None):
 
 
 def _cpu():
+    """The CPU's model name, as lscpu gives it."""
     try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
+        out = subprocess.run(["lscpu"], capture_output=True, text=True, check=False).stdout
     except OSError:
-        pass
-    return platform.processor() or platform.machine()
+        out = ""
+    names = [ln.split(":", 1)[1].strip() for ln in out.splitlines()
+             if ln.startswith("Model name")]
+    return names[0] if names else platform.machine()
 
 
 if __name__ == "__main__":

@@ -173,6 +173,17 @@ def _row(r):
     return pd.DataFrame([r]).reindex(columns=COLUMNS)
 
 
+def _keep(r, rows, out, label):
+    """Judge a draw's outcome, append it to ``out`` and print its line."""
+    r["outcome"] = outcome(r)
+    rows.append(r)
+    _row(r).to_csv(out, mode="a" if rows[:-1] else "w", header=not rows[:-1], index=False)
+    print(f"{label} {r['outcome']:16s} rms {r.get('rms_px', float('nan')):.3f} v0 "
+          f"{100 * r.get('v0_rel', float('nan')):+.2f}% imp "
+          f"{r.get('impact_frames', float('nan')):+.2f} sc "
+          f"{100 * r.get('scale_rel', float('nan')):+.3f}% {r['reason'][:90]}", flush=True)
+
+
 def _draw(job):
     return run_scene(*job)
 
@@ -206,15 +217,7 @@ def main(argv=None):
     with tempfile.TemporaryDirectory() as work:
         for j in range(args.simulated):
             r = run_simulated(args.seed0 + j, Path(work))
-            r["outcome"] = outcome(r)
-            rows.append(r)
-            _row(r).to_csv(args.out, mode="a" if rows[:-1] else "w", header=not rows[:-1],
-                           index=False)
-            print(f"sim {j + 1:3d}: {r['outcome']:16s} rms {r.get('rms_px', float('nan')):.3f}"
-                  f" v0 {100 * r.get('v0_rel', float('nan')):+.2f}% imp "
-                  f"{r.get('impact_frames', float('nan')):+.2f} sc "
-                  f"{100 * r.get('scale_rel', float('nan')):+.3f}% {r['reason'][:90]}",
-                  flush=True)
+            _keep(r, rows, args.out, f"sim {j + 1:3d}:")
     jobs = [(args.seed0 + i, args.category or CATEGORIES[i % len(CATEGORIES)])
             for i in range(args.draws)]
     pool = ProcessPoolExecutor(args.workers) if args.workers > 1 else None
@@ -223,17 +226,9 @@ def main(argv=None):
         r.update(category=cat, seed=seed, width=scene.width_px, height=scene.height_px,
                  px_per_cm=scene.px_per_cm, fps=scene.fps, v0=scene.v0_m_s,
                  rotation=scene.rotation_deg, marker=scene.marker, bits=scene.bit_depth)
-        r["outcome"] = outcome(r)
-        rows.append(r)
-        _row(r).to_csv(args.out, mode="a" if rows[:-1] else "w", header=not rows[:-1],
-                       index=False)
-        print(f"{i + 1:4d} {cat:12s} seed {seed:4d} {scene.width_px}x{scene.height_px} "
-              f"{scene.px_per_cm:5.1f} px/cm {scene.fps:6.0f} fps v0 {scene.v0_m_s:4.2f}: "
-              f"{r['outcome']:16s} rms {r.get('rms_px', float('nan')):.3f} v0 "
-              f"{100 * r.get('v0_rel', float('nan')):+.2f}% imp "
-              f"{r.get('impact_frames', float('nan')):+.2f} sc "
-              f"{100 * r.get('scale_rel', float('nan')):+.3f}% {r['reason'][:90]}",
-              flush=True)
+        _keep(r, rows, args.out,
+              f"{i + 1:4d} {cat:12s} seed {seed:4d} {scene.width_px}x{scene.height_px} "
+              f"{scene.px_per_cm:5.1f} px/cm {scene.fps:6.0f} fps v0 {scene.v0_m_s:4.2f}:")
     if pool:
         pool.shutdown()
     df = pd.concat([_row(r) for r in rows], ignore_index=True)
