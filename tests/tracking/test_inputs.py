@@ -178,3 +178,20 @@ def test_two_videos_in_parallel(short_clip, tmp_path, capsys):
                             str(tmp_path / "o"), "--workers", "2"], capsys)
     assert rc == 2 and "1 of 2 videos" in err and "b.avi" in err
     assert read_trajectory(tmp_path / "o" / "a.csv").v0_m_s == pytest.approx(2.38, rel=0.005)
+
+
+def test_failing_frames_are_drawn_for_a_person(tmp_path, small):
+    import cv2
+
+    from tracking import TrackResult, track_frames, write_failing_frames
+
+    frames, _ = render_drop(small, n_frames=30, seed=3)
+    r = track_frames(frames, fps=1000)  # ends before impact: a false result, with positions
+    pos = r.positions.copy()
+    pos.loc[[20, 22, 25], "flag"] = "jump"
+    failed = TrackResult(name="x", ok=False, reason="three frames jump", positions=pos,
+                         meta=r.meta)
+    png = write_failing_frames(frames, failed, tmp_path / "x.failing.png", tile=160)
+    img = cv2.imread(str(png))
+    assert img.shape == (160, 3 * 160, 3)  # one tile per failing frame
+    assert img.std() > 10  # the footage is in it, not a blank sheet
