@@ -201,8 +201,10 @@ VOCABULARY: dict[str, Option] = _opts(
            to_python=_scaled(0.01), from_python=_scaled(100.0)),
     Option("--surface-y-px", "surface_y_px", "image row of the initial bed surface, px "
            "(default: found in the first frames)", float, metavar="Y"),
-    Option("--polarity", "polarity", "the projectile darker or brighter than its "
-           "surroundings, or auto", str, choices=("auto", "dark", "bright")),
+    Option("--polarity", "polarity", "auto: the projectile's look is learned from the "
+           "footage (any grey against backdrop and grains); dark or bright: the first "
+           "detection looks only for a projectile darker or brighter than the backdrop", str,
+           choices=("auto", "dark", "bright")),
     Option("--savgol-window", "savgol_window", "Savitzky-Golay window for v and a, frames "
            "(odd; default about 10 ms)", int, metavar="N"),
     Option("--overlay", "overlay", "also write <stem>_overlay.avi with the detection drawn",
