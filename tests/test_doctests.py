@@ -1,9 +1,9 @@
-"""The examples in the docstrings of simulate, compare and granimpact run, and pass.
+"""The examples in the docstrings of simulate, tracking, compare and granimpact run, and pass.
 
 Every docstring example of those packages is collected (``doctest``) and run
 as one test, on the ``tiny`` preset (its bed settled once in the session's
 private cache, tests/conftest.py) or on inputs the example builds; none is
-skipped. tracking's examples are not collected here.
+skipped.
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-PACKAGES = ("simulate", "compare", "granimpact")
+PACKAGES = ("simulate", "tracking", "compare", "granimpact")
 FLAGS = doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE
 
 

@@ -259,10 +259,12 @@ def open_frames(source) -> FrameSource:
         file whose header declares more than it holds), or the folder holds no
         frames.
 
-    Example
-    -------
-    >>> src = open_frames("sample_data/drop_v238.avi")  # doctest: +SKIP
-    >>> for i, frame in src: ...                         # doctest: +SKIP
+    Examples
+    --------
+    >>> src = open_frames("sample_data/drop_v238.avi")
+    >>> index, frame = next(iter(src))
+    >>> index, frame.ndim
+    (0, 2)
     """
     if isinstance(source, np.ndarray):
         if source.ndim != 3 or min(source.shape) == 0:
