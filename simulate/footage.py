@@ -28,6 +28,9 @@ from granimpact.formats import Run, atomic_path, read_run, write_json
 
 #: Grey levels: backdrop, small grains, large grains, projectile.
 LEVELS = (205, 125, 30, 55)
+#: The rate written in the video container: a playback rate, as a high-speed
+#: camera's export writes; the recording's rate is in the sidecar.
+PLAYBACK_FPS = 30.0
 
 
 def _frames(run) -> tuple[Run, dict]:
@@ -61,9 +64,12 @@ def render_footage(run, out, *, px_per_cm: float = 12.0, pre_impact_s: float = 0
     Returns
     -------
     Path
-        The video. Its frame rate is the recording's (1 / frame interval); a
-        sidecar ``<out>.json`` holds fps, px_per_cm, the surface row and the
-        true path of the projectile's centre in pixels, frame by frame.
+        The video. Its container says :data:`PLAYBACK_FPS`, a playback rate
+        as a high-speed camera's export does (the AVI writer cannot hold
+        rates above 600 fps: it would drop frames); the sidecar ``<out>.json``
+        holds the recording's rate ``fps`` (1 / frame interval), px_per_cm, the
+        surface row and the true path of the projectile's centre in pixels,
+        frame by frame.
     """
     import cv2
 
@@ -83,6 +89,8 @@ def render_footage(run, out, *, px_per_cm: float = 12.0, pre_impact_s: float = 0
     meta = run.meta
     t = fr["t_s"]
     dt = float(np.median(np.diff(t))) if t.size > 1 else 1e-3
+    # the recording's rate (1 / dt is 1999.99... at 2000 fps in floating point)
+    fps = float(np.round(1.0 / dt, 3))
     g = float(meta["g_m_s2"])
     v0 = float(meta["v0_m_s"])
     # the recording starts at impact; prepend the free fall on the analytic parabola
@@ -117,7 +125,7 @@ def render_footage(run, out, *, px_per_cm: float = 12.0, pre_impact_s: float = 0
 
         bar = tqdm(total=len(times), desc="footage", unit="frame", disable=None)
     with atomic_path(out, suffix=".avi") as tmp:
-        vw = cv2.VideoWriter(str(tmp), cv2.VideoWriter_fourcc(*"MJPG"), 1.0 / dt, (w_px, h_px),
+        vw = cv2.VideoWriter(str(tmp), cv2.VideoWriter_fourcc(*"MJPG"), PLAYBACK_FPS, (w_px, h_px),
                              False)
         if not vw.isOpened():
             raise InputError(f"OpenCV cannot write {out}; give a path ending in .avi.")
@@ -139,7 +147,7 @@ def render_footage(run, out, *, px_per_cm: float = 12.0, pre_impact_s: float = 0
             if bar is not None:
                 bar.close()
     write_json(out.with_suffix(".json"), {
-        "fps": 1.0 / dt, "px_per_cm": px_per_cm, "surface_y_px": (top - surface) * scale,
+        "fps": fps, "px_per_cm": px_per_cm, "surface_y_px": (top - surface) * scale,
         "impact_frame": n_pre, "v0_m_s": v0, "diameter_m": 2 * rp,
         "truth": {"frame": [t_[0] for t_ in truth], "t_s": [t_[1] for t_ in truth],
                   "x_px": [t_[2] for t_ in truth], "y_px": [t_[3] for t_ in truth]},

@@ -96,3 +96,28 @@ def test_footage_needs_recorded_frames(tmp_path, capsys):
     err = capsys.readouterr().err
     assert rc == 2 and "--frames" in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "x.avi").exists()
+
+
+@pytest.mark.parametrize("interval_s", [0.0005, 0.0002])
+def test_footage_keeps_every_frame_at_high_rates(tmp_path, interval_s):
+    """Every frame comes back; the container holds a playback rate, the sidecar the
+    recording's."""
+    import cv2
+
+    from simulate.footage import PLAYBACK_FPS
+
+    assert main(["simulate", "--v0", "0.8", "--preset", "tiny", "--duration", "0.01",
+                 "--frames", str(interval_s), "--contact-windows", "none",
+                 "--out", str(tmp_path / "run"), "--no-progress"]) == 0
+    assert main(["footage", str(tmp_path / "run"), "--out", str(tmp_path / "drop.avi"),
+                 "--px-per-cm", "10", "--height", "120", "--pre-impact", "0.005",
+                 "--no-progress"]) == 0
+    side = json.loads((tmp_path / "drop.json").read_text())
+    assert side["fps"] == pytest.approx(1 / interval_s, abs=1e-9)
+    cap = cv2.VideoCapture(str(tmp_path / "drop.avi"))
+    assert cap.get(cv2.CAP_PROP_FPS) == PLAYBACK_FPS
+    n = 0
+    while cap.read()[0]:
+        n += 1
+    cap.release()
+    assert n == len(side["truth"]["frame"])
