@@ -10,19 +10,23 @@ trajectories written in other units, and puts every run on the common clock
 from __future__ import annotations
 
 import dataclasses
+import math
 from pathlib import Path
 
 import numpy as np
 
 from granimpact.errors import InputError
 from granimpact.formats import (
+    REQUIRED,
     Run,
     Trajectory,
     bare_run,
     read_run,
     read_trajectory,
+    sidecar_path,
     surface_crossing_s,
 )
+from granimpact.kinematics import read_measurement
 
 # Beyond these a number in SI units is implausible for this experiment: the
 # usual cause is a file written in cm, cm/s or mm.
@@ -107,12 +111,37 @@ def check_units(traj: Trajectory, *, where: str) -> None:
                         )
 
 
-def read_trajectory_input(path) -> Run:
-    """Read a trajectory CSV (with its JSON sidecar) as a :class:`Run` without a run folder,
-    on the common clock (:func:`on_surface_clock`)."""
+def _is_complete(csv: Path) -> bool:
+    """A trajectory file of the schema: a sidecar with v0, and every required column."""
+    import json
+
+    side = sidecar_path(csv)
+    if not (csv.exists() and side.exists()):
+        return False
+    try:
+        meta = json.loads(side.read_text())
+        header = csv.open().readline().strip().split(",")
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError):
+        return True  # the strict reader says what is wrong
+    return isinstance(meta, dict) and "v0_m_s" in meta and all(c in header for c in REQUIRED)
+
+
+def read_trajectory_input(path, *, units=None, v0_m_s=None) -> Run:
+    """Read a trajectory CSV as a :class:`Run` without a run folder, on the common clock
+    (:func:`on_surface_clock`).
+
+    A file of the schema (a sidecar with v0, every required column) is read as it
+    is (``units`` is for bare columns, which it has none of); any other table of
+    depths, or one given a ``v0_m_s``, is a lab's own measurement
+    (:func:`granimpact.kinematics.read_measurement`: v and a derived, v0 fitted
+    from the free fall unless given).
+    """
     path = Path(path)
     csv = path.with_suffix(".csv") if path.suffix == ".json" else path
-    traj = _read_traj(csv)
+    if v0_m_s is None and _is_complete(csv):
+        traj = _read_traj(csv)
+    else:
+        traj = read_measurement(csv, units=units, v0_m_s=v0_m_s)
     check_units(traj, where=str(csv))
     return on_surface_clock(bare_run(traj, csv))
 
@@ -132,11 +161,51 @@ def read_run_input(path) -> Run:
     return on_surface_clock(run)
 
 
-def load_inputs(paths) -> list[Run]:
+def _speeds(v0_m_s, n_own: int) -> list:
+    """One impact speed per own measurement (a number serves them all)."""
+    if v0_m_s is None:
+        return [None] * n_own
+    if isinstance(v0_m_s, str):  # the command line's "1.12,2.38"
+        v0_m_s = [v for v in v0_m_s.split(",") if v.strip()]
+    elif isinstance(v0_m_s, (int, float)):
+        v0_m_s = [v0_m_s]
+    speeds = []
+    for v in v0_m_s:
+        try:
+            v = float(v)
+        except (TypeError, ValueError):
+            raise InputError(f"--v0 {v!r} is not a number; give the impact speed in m/s, "
+                             "like --v0 2.38.") from None
+        if not math.isfinite(v) or v <= 0:
+            raise InputError(f"--v0 {v:g}: an impact speed is a positive number of m/s, "
+                             "like --v0 2.38.")
+        speeds.append(v)
+    if len(speeds) == 1:
+        return speeds * n_own
+    if len(speeds) != n_own:
+        raise InputError(
+            f"--v0 gives {len(speeds)} speeds for {n_own} table(s) of depths without a v0 of "
+            "their own; give one speed for all, or one each in the order named.")
+    return speeds
+
+
+def load_inputs(paths, *, units=None, v0_m_s=None) -> list[Run]:
     """Read every trajectory CSV and run folder named in ``paths``.
 
     A folder that is not itself a run is searched one level deep for run
-    folders and trajectory CSVs with sidecars.
+    folders and trajectory CSVs with sidecars. A CSV that is not a file of the
+    schema (no sidecar, or one without v0, or columns in other units) is read
+    as a lab's own measurement (:func:`read_trajectory_input`). :class:`Run`
+    objects pass through, on the common clock.
+
+    Parameters
+    ----------
+    paths : sequence of str, Path or Run
+    units : str, optional
+        Units of the own measurements' bare ``t, y`` columns, like ``"cm,ms"``.
+    v0_m_s : float or sequence of float, optional
+        Impact speed of the own measurements without a v0 of their own: one for
+        all, or one each in the order named.
 
     Raises
     ------
@@ -144,17 +213,22 @@ def load_inputs(paths) -> list[Run]:
         If ``paths`` is empty, or a folder holds nothing to read ("empty
         selection"), or any file does not follow the formats.
     """
-    if isinstance(paths, (str, Path)):
+    if isinstance(paths, (str, Path, Run)):
         paths = [paths]
-    paths = [Path(p) for p in paths]
+    paths = [p if isinstance(p, Run) else Path(p) for p in paths]
     if not paths:
         raise InputError(
             "empty selection: no trajectory or run folder was given; pass trajectory CSVs "
             "or simulation run folders."
         )
+    own = [p for p in paths if not isinstance(p, Run) and not p.is_dir()
+           and not _is_complete(p.with_suffix(".csv") if p.suffix == ".json" else p)]
+    speed = dict(zip(own, _speeds(v0_m_s, len(own)), strict=True))
     runs = []
     for p in paths:
-        if p.is_dir() and not (p / "trajectory.csv").exists():
+        if isinstance(p, Run):
+            runs.append(on_surface_clock(p))
+        elif p.is_dir() and not (p / "trajectory.csv").exists():
             found = sorted(q for q in p.iterdir()
                            if q.is_dir() and (q / "trajectory.csv").exists())
             found += sorted(q for q in p.glob("*.csv") if q.with_suffix(".json").exists())
@@ -167,7 +241,7 @@ def load_inputs(paths) -> list[Run]:
         elif p.is_dir():
             runs.append(read_run_input(p))
         else:
-            runs.append(read_trajectory_input(p))
+            runs.append(read_trajectory_input(p, units=units, v0_m_s=speed.get(p)))
     names = [r.name for r in runs]
     seen: dict[str, int] = {}
     out = []

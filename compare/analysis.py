@@ -20,7 +20,7 @@ import pandas as pd
 from compare import _checks as chk
 from compare import fits, forces, spectra
 from compare._result import FitResult
-from compare._runs import Run, load_inputs, on_surface_clock
+from compare._runs import Run, load_inputs
 from compare.regimes import Regimes, find_regimes, regime_time
 from granimpact import constants as C
 from granimpact import validation as V
@@ -214,6 +214,8 @@ class Comparison:
             row = r.row()
             row["window_s"] = [row.pop("window_start_s"), row.pop("window_end_s")]
             row["path"] = str(r.run.path)
+            if "measurement" in r.run.trajectory.meta:  # a lab's own table: what was derived
+                row["measurement"] = r.run.trajectory.meta["measurement"]
             row["fits"] = [f.to_dict() for f in r.fit_results()]
             rows.append(row)
         fa = self.forces
@@ -415,13 +417,15 @@ def _with_mass(run: Run, mass_kg) -> Run:
 def analyse(inputs, *, impact_end_s=C.IMPACT_END_S, collapse_s=C.COLLAPSE_S,
             spectrum_quantity: str = "a_from_y", rate_hz: float | None = None, band_hz=None,
             force_times_s=None, force_laws: bool = True, projectile_mass_kg: float | None = None,
+            units: str | None = None, v0_m_s=None,
             progress: bool | None = None) -> Comparison:
     """Analyse trajectories and simulation runs side by side.
 
     Parameters
     ----------
     inputs : sequence of str, Path or Run
-        Trajectory CSVs (JSON sidecar beside each) and run folders.
+        Trajectory CSVs (JSON sidecar beside each), run folders, and a lab's
+        own tables of depths (:func:`granimpact.kinematics.read_measurement`).
     impact_end_s, collapse_s : float or None, keyword-only
         Regime boundaries for every fit; ``None`` detects them per run
         (:func:`compare.regimes.find_regimes`). Default the paper's 0.02, 0.15 s.
@@ -463,9 +467,7 @@ def analyse(inputs, *, impact_end_s=C.IMPACT_END_S, collapse_s=C.COLLAPSE_S,
     if isinstance(inputs, (str, Path, Run)):
         inputs = [inputs]
     inputs = list(inputs)
-    paths = [x for x in inputs if not isinstance(x, Run)]
-    runs = ([on_surface_clock(x) for x in inputs if isinstance(x, Run)]
-            + (load_inputs(paths) if paths else []))
+    runs = load_inputs(inputs, units=units, v0_m_s=v0_m_s) if inputs else []
     if not runs:
         raise InputError("empty selection: no trajectory or run folder was given.")
     if projectile_mass_kg is not None:

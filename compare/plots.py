@@ -22,17 +22,23 @@ from granimpact.formats import atomic_path
 SUFFIXES = (".png", ".pdf", ".svg")
 
 
-def plot_trajectories(inputs, *, out, overwrite: bool = False) -> Path:
+def plot_trajectories(inputs, *, out, overwrite: bool = False, units: str | None = None,
+                      v0_m_s=None) -> Path:
     """Draw y(t), v(t) and a(t) of each input into one image.
 
     Parameters
     ----------
     inputs : sequence of str or Path
-        Trajectory CSVs (with their sidecars) and simulation run folders.
+        Trajectory CSVs (with their sidecars), simulation run folders and a
+        lab's own tables of depths (:func:`granimpact.kinematics.read_measurement`).
     out : str or Path
         The image to write: ``.png``, ``.pdf`` or ``.svg``.
     overwrite : bool
         Replace an existing file at ``out`` (refused otherwise).
+    units : str, optional
+        Units of the own tables' bare ``t, y`` columns, like ``"cm,ms"``.
+    v0_m_s : float or sequence of float, optional
+        Impact speed of the own tables without one (as :func:`compare.analysis.analyse`).
 
     Returns
     -------
@@ -62,7 +68,7 @@ def plot_trajectories(inputs, *, out, overwrite: bool = False) -> Path:
                          f"{out / 'trajectories.png'}.")
     if out.exists() and not overwrite:
         raise InputError(f"--out {out} exists; pass --overwrite to replace it, or another name.")
-    runs = load_inputs(inputs)
+    runs = load_inputs(inputs, units=units, v0_m_s=v0_m_s)
     with matplotlib.rc_context(STYLE):
         fig = _new(7.0, 7.5)
         axes = fig.subplots(3, 1, sharex=True)

@@ -360,7 +360,9 @@ def write_report(experiments, *, sim=(), out, **options) -> Path:
     Parameters
     ----------
     experiments : sequence of str or Path
-        Trajectory CSVs of the experiments (run folders are accepted too).
+        Trajectory CSVs of the experiments, or a lab's own tables of depths
+        (``units`` and ``v0_m_s`` among the options, as :func:`compare.analysis.analyse`);
+        run folders are accepted too.
     sim : sequence of str or Path, keyword-only
         Simulation run folders to overlay.
     out : str or Path, keyword-only
@@ -388,7 +390,8 @@ def write_report(experiments, *, sim=(), out, **options) -> Path:
     if not experiments:
         raise InputError("empty selection: name at least one experiment trajectory.")
     out = check_out_dir(out)
-    runs = load_inputs(experiments)
+    runs = load_inputs(experiments, units=options.pop("units", None),
+                       v0_m_s=options.pop("v0_m_s", None))
     sims = load_inputs(list(sim)) if sim else []
     comp = analyse(runs + sims, **options)
     write_outputs(comp, out, figures=True)

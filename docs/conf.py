@@ -46,6 +46,7 @@ API = {
     "compare": ("compare", "trajectories and runs -> fits, figures, reports"),
     "formats": ("granimpact.formats", "the shared formats: trajectory, run folder, JSON"),
     "constants": ("granimpact.constants", "the paper's numbers and the shared defaults"),
+    "kinematics": ("granimpact.kinematics", "the free-fall fit, v and a; a lab's own table"),
     "validation": ("granimpact.validation", "the validators every configuration uses"),
     "errors": ("granimpact.errors", "bad input and notes"),
     "pipeline": ("granimpact.pipeline", "what chains the packages: report, demo"),

@@ -171,6 +171,12 @@ _CONTACT = ("--k", "--gamma-n", "--gamma-s", "--mu")
 _ANALYSIS = ("--impact-end", "--collapse", "--spectrum-quantity", "--rate-hz", "--band-hz",
              "--force-times", "--no-force-laws", "--projectile-mass-g")
 
+#: A lab's own tables of depths (t, y in any units; v0 fitted unless given).
+_OWN = ("--units", "--v0")
+_OWN_HELPS = {"--v0": "impact speed, m/s, of the tables of depths without a v0 of their "
+                      "own, one for all or one each in order; without it, fitted from "
+                      "their free fall"}
+
 
 def _compare(args) -> int:
     import compare
@@ -202,10 +208,13 @@ def _register_compare(sub) -> None:
                           "spectrum, force laws and force distributions; write summary.json, "
                           "runs.csv and the paper's figures.")
     p.add_argument("inputs", nargs="+", metavar="TRAJ_OR_RUN",
-                   help="trajectory CSVs (with their JSON sidecars) and simulation run folders")
+                   help="trajectory CSVs (with their JSON sidecars), a lab's own tables of t "
+                        "and y, and simulation run folders")
     add_options(p, (compare.compare_runs, compare.analyse), "--out", "--no-figures", "--export",
                 *_ANALYSIS, "--no-progress", "--json",
                 helps={"--out": "folder for summary.json, runs.csv and figures/"})
+    add_options(p, compare.analyse, *_OWN, group="a lab's own tables of depths",
+                lists=("--v0",), helps=_OWN_HELPS)
     p.set_defaults(func=_compare)
 
     p = _verb(sub, "report", help="write a self-contained HTML report: experiment against "
@@ -214,10 +223,13 @@ def _register_compare(sub) -> None:
                           "with the figures embedded, the table against the paper's numbers "
                           "and every fit.")
     p.add_argument("experiments", nargs="+", metavar="EXPERIMENT",
-                   help="trajectory CSVs of the experiments (or run folders)")
+                   help="trajectory CSVs of the experiments, or a lab's own tables of t and y "
+                        "(or run folders)")
     add_options(p, (pipeline.report, compare.analyse), "--out", "--sim", *_ANALYSIS,
                 "--no-progress", "--json", nargs={"--sim": "+"},
                 helps={"--out": "folder for index.html and what compare writes"})
+    add_options(p, (pipeline.report, compare.analyse), *_OWN,
+                group="a lab's own tables of depths", lists=("--v0",), helps=_OWN_HELPS)
     add_options(p, pipeline.report, "--simulate", "--preset", "--seed", "--duration",
                 "--snapshots", group="matched simulation (--simulate)")
     p.set_defaults(func=_report)
@@ -237,9 +249,12 @@ def _register_plot(sub) -> None:
               description="A quick look at the data, no fits: y(t), v(t) and a(t) of every "
                           "input on the common clock, into one PNG, PDF or SVG.")
     p.add_argument("inputs", nargs="+", metavar="TRAJ_OR_RUN",
-                   help="trajectory CSVs (with their JSON sidecars) and simulation run folders")
+                   help="trajectory CSVs (with their JSON sidecars), a lab's own tables of t "
+                        "and y, and simulation run folders")
     add_options(p, compare.plot_trajectories, "--out", "--overwrite", "--json",
                 helps={"--out": "image to write: .png, .pdf or .svg"})
+    add_options(p, compare.plot_trajectories, *_OWN, group="a lab's own tables of depths",
+                lists=("--v0",), helps=_OWN_HELPS)
     p.set_defaults(func=_plot)
 
 

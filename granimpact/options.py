@@ -247,6 +247,9 @@ VOCABULARY: dict[str, Option] = _opts(
            metavar="FORMAT,..."),
     Option("--no-figures", "figures", "write only summary.json and runs.csv", None,
            switch=False),
+    Option("--units", "units", "units of a table's bare t and y columns (a lab's own "
+           "measurement), LENGTH,TIME like cm,ms; columns named t_s, y_m or t_ms, y_cm carry "
+           "their own", str, metavar="L,T"),
     Option("--sim", "sim", "simulation run folders to overlay", str, metavar="RUN"),
     Option("--simulate", "simulate", "run a matching simulation at each experiment's "
            "measured v0 first", None, switch=True),

@@ -47,7 +47,8 @@ def report(experiments, *, out, sim=(), simulate: bool = False, preset: str = "p
         Progress bars on stderr.
     **options
         As :func:`compare.analyse` (``projectile_mass_kg``, the regime
-        windows, the spectrum settings...).
+        windows, the spectrum settings, ``units`` and ``v0_m_s`` of a lab's own
+        tables of depths...).
 
     Returns
     -------
@@ -69,8 +70,10 @@ def report(experiments, *, out, sim=(), simulate: bool = False, preset: str = "p
     if simulate:
         import simulate as _simulate
 
-        runs = compare.load_inputs(experiments)  # reads and checks them before simulating
-        for r in runs:
+        # read and checked before anything is simulated; the runs go on as read
+        experiments = compare.load_inputs(experiments, units=options.pop("units", None),
+                                          v0_m_s=options.pop("v0_m_s", None))
+        for r in experiments:
             run = _simulate.run_drop(r.v0_m_s, out=out / "simulations" / r.name, preset=preset,
                                      seed=seed, duration_s=duration_s,
                                      snapshot_times_s=snapshot_times_s, progress=progress)

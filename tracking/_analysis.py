@@ -37,14 +37,14 @@ from scipy.signal import savgol_filter
 from granimpact.constants import G_M_S2
 from granimpact.errors import InputError
 from granimpact.formats import Trajectory
-from tracking.calibrate import scale_from_radii
-from tracking.kinematics import (
-    Gravity,
+from granimpact.kinematics import (
+    G_TOLERANCE,
     default_savgol_window,
     fit_free_fall,
-    gravity_angle,
     savgol_derivatives,
 )
+from tracking.calibrate import scale_from_radii
+from tracking.kinematics import Gravity, gravity_angle
 from tracking.result import FLAGS
 
 MAX_FLAGGED = 0.05
@@ -58,8 +58,6 @@ small one of the simulator's tiny preset)."""
 MAX_SCATTER = 0.08
 """Largest frame-to-frame scatter of the centre after impact, px, that passes unflagged."""
 
-G_TOLERANCE = 0.05
-"""Relative departure of the free fall's g from 9.81 m/s^2 beyond which the run stops."""
 
 
 def analyse(tracker, source, opts, fps, fps_source, name, warn):

@@ -64,6 +64,8 @@ from granimpact.formats._trajectory import (
     UNITS,
     Trajectory,
     as_table,
+    read_sidecar,
+    read_table,
     read_trajectory,
     sidecar_path,
     surface_crossing_s,
@@ -79,7 +81,8 @@ __all__ = [
     "Run", "SCHEMA_VERSION", "SNAPSHOT_DIR", "SNAPSHOT_KEYS", "SOURCES", "Snapshot",
     "Trajectory", "UNITS", "as_table", "atomic_dir", "atomic_path", "bare_run",
     "check_out_dir", "memory_run",
-    "read_frames", "read_projectile_contacts", "read_run", "read_snapshot", "read_trajectory",
+    "read_frames", "read_projectile_contacts", "read_run", "read_sidecar", "read_snapshot",
+    "read_table", "read_trajectory",
     "sidecar_path", "surface_crossing_s", "to_jsonable", "tool_version", "validate",
     "write_json", "write_run", "write_trajectory",
 ]

@@ -236,6 +236,26 @@ def write_trajectory(path, data: pd.DataFrame, meta: dict) -> tuple[Path, Path]:
     return path, side
 
 
+def read_sidecar(side) -> dict:
+    """A JSON sidecar as a dict; :class:`InputError` naming the file if it is not one."""
+    side = Path(side)
+    try:
+        meta = json.loads(side.read_text())
+    except json.JSONDecodeError as exc:
+        raise InputError(f"{side}: not valid JSON ({exc.msg} at line {exc.lineno}).") from None
+    if not isinstance(meta, dict):
+        raise InputError(f"{side}: the sidecar must be a JSON object.")
+    return meta
+
+
+def read_table(path) -> pd.DataFrame:
+    """A CSV table; :class:`InputError` naming the file if it cannot be parsed."""
+    try:
+        return pd.read_csv(path)
+    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
+        raise InputError(f"{path}: not a readable CSV table ({exc}).") from None
+
+
 def read_trajectory(path) -> Trajectory:
     """Read ``PATH.csv`` and its sidecar ``PATH.json``.
 
@@ -257,18 +277,12 @@ def read_trajectory(path) -> Trajectory:
     side = sidecar_path(path)
     if not side.exists():
         raise InputError(
-            f"{path}: its sidecar {side.name} is missing; it holds v0 and the source."
+            f"{path}: its sidecar {side.name} is missing; write it beside the table holding "
+            '{"source": "tracking", "v0_m_s": IMPACT_SPEED_M_S} (compare, report and plot '
+            "also read a table of t and y alone: v0 from its free fall, or --v0)."
         )
-    try:
-        meta = json.loads(side.read_text())
-    except json.JSONDecodeError as exc:
-        raise InputError(f"{side}: not valid JSON ({exc.msg} at line {exc.lineno}).") from None
-    if not isinstance(meta, dict):
-        raise InputError(f"{side}: the sidecar must be a JSON object.")
-    try:
-        data = pd.read_csv(path)
-    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
-        raise InputError(f"{path}: not a readable CSV table ({exc}).") from None
+    meta = read_sidecar(side)
+    data = read_table(path)
     name = path.stem if path.stem != "trajectory" else path.parent.name
     try:
         return Trajectory(data=data, meta=meta, name=name)

@@ -3,7 +3,8 @@
 - ``tracking`` and ``simulate`` never import each other, nor ``compare``;
 - ``compare`` imports neither producer;
 - all three may import, from ``granimpact``, only its neutral modules: the
-  formats, the constants, the errors, the validators and the disk drawing
+  formats, the constants, the errors, the validators, the disk drawing and
+  the kinematics (free-fall fit, derivatives),
   (nothing of the application layer: the command line, the pipeline, sweeps);
 - the neutral modules import none of the three packages and nothing of the
   application layer.
@@ -19,7 +20,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[2]
 PACKAGES = ("tracking", "simulate", "compare")
 NEUTRAL = ("granimpact", "granimpact.formats", "granimpact.constants", "granimpact.errors",
-           "granimpact.validation", "granimpact.drawing")
+           "granimpact.validation", "granimpact.drawing", "granimpact.kinematics")
 
 
 def _modules(package: str):
