@@ -16,7 +16,7 @@ from matplotlib import colormaps
 from compare._runs import load_inputs
 from compare.figures import STYLE, _new
 from granimpact.errors import InputError
-from granimpact.formats import atomic_path
+from granimpact.formats import atomic_path, check_out_file
 
 #: The formats :func:`plot_trajectories` writes, by the suffix of ``out``.
 SUFFIXES = (".png", ".pdf", ".svg")
@@ -68,6 +68,7 @@ def plot_trajectories(inputs, *, out, overwrite: bool = False, units: str | None
                          f"{out / 'trajectories.png'}.")
     if out.exists() and not overwrite:
         raise InputError(f"--out {out} exists; pass --overwrite to replace it, or another name.")
+    check_out_file(out)
     runs = load_inputs(inputs, units=units, v0_m_s=v0_m_s)
     with matplotlib.rc_context(STYLE):
         fig = _new(7.0, 7.5)

@@ -25,7 +25,7 @@ import numpy as np
 
 from granimpact import validation as V
 from granimpact.errors import InputError
-from granimpact.formats import atomic_path
+from granimpact.formats import atomic_path, check_out_file
 from simulate.config import BedConfig, ContactModel, SettleConfig
 from simulate.simulation import Simulation
 
@@ -434,6 +434,8 @@ def prepare_preset_bed(preset="paper", *, seed: int = 0, out=None, cache: bool =
         raise InputError(f"`preset` must be a preset name or simulate.Preset, got {preset!r}.")
     if out is not None and Path(out).suffix != ".npz":
         raise InputError(f"--out {out} must name an .npz file, like bed.npz.")
+    if out is not None:
+        check_out_file(out)
     bed = prepare_bed(pre.bed, model=pre.model, settle_cfg=pre.settle, seed=seed, cache=cache,
                       progress=progress)
     if out is not None:

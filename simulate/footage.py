@@ -24,7 +24,7 @@ import numpy as np
 from granimpact import validation as V
 from granimpact.drawing import draw_disk, draw_disks
 from granimpact.errors import InputError
-from granimpact.formats import Run, atomic_path, read_run, write_json
+from granimpact.formats import Run, atomic_path, check_out_file, read_run, write_json
 
 #: Grey levels: backdrop, small grains, large grains, projectile.
 LEVELS = (205, 125, 30, 55)
@@ -85,6 +85,7 @@ def render_footage(run, out, *, px_per_cm: float = 12.0, pre_impact_s: float = 0
         raise InputError(f"--out {out} is a folder; name the video to write, like {out}/v238.avi.")
     if out.exists() and not overwrite:
         raise InputError(f"--out {out} exists; pass --overwrite to replace it, or another name.")
+    check_out_file(out)
     run, fr = _frames(run)
     meta = run.meta
     t = fr["t_s"]

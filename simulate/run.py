@@ -14,7 +14,6 @@ import sys
 import time
 import warnings
 from dataclasses import asdict, dataclass, replace
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -22,7 +21,7 @@ import pandas as pd
 from granimpact import constants as C
 from granimpact import validation as V
 from granimpact.errors import InputError, Note
-from granimpact.formats import Run, Trajectory, memory_run, write_run
+from granimpact.formats import Run, Trajectory, check_out_dir, memory_run, write_run
 from granimpact.validation import positive
 from simulate.bed import Bed, check_bed, prepare_bed
 from simulate.config import Preset, _check, get_preset
@@ -261,9 +260,7 @@ def run_drop(v0_m_s: float, *, out=None, preset: str | Preset = "paper",
     for note in (note_s, note_w):  # only for a run that will be made
         if note:
             warnings.warn(note, Note, stacklevel=2)
-    out = Path(out) if out is not None else None
-    if out is not None and out.exists() and not out.is_dir():
-        raise InputError(f"--out {out} is a file; give a folder for the run.")
+    out = check_out_dir(out) if out is not None else None
 
     if bed is None:
         bed = prepare_bed(pre.bed, model=bed_model, settle_cfg=pre.settle, seed=seed,

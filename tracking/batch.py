@@ -12,7 +12,7 @@ from pathlib import Path
 from tqdm import tqdm
 
 from granimpact.errors import InputError
-from granimpact.formats import write_json
+from granimpact.formats import check_out_dir, write_json
 from granimpact.validation import whole
 from tracking._tracker import check_hints
 from tracking.frames import TrackingWarning, open_frames
@@ -98,7 +98,7 @@ def track_videos(paths, options: TrackOptions | None = None, *, out, overlay=Fal
             f"two inputs share the name {dup[0]!r}; their outputs would overwrite each other. "
             "Rename one or track them into different --out folders."
         )
-    out = Path(out)
+    out = check_out_dir(out)
     out.mkdir(parents=True, exist_ok=True)  # (removed again if it stays empty)
     n_workers = max(1, min(workers, len(paths), os.cpu_count() or 1))
     bar = tqdm(total=len(paths), desc="track", unit="video", file=sys.stderr,

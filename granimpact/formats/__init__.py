@@ -25,6 +25,7 @@ from granimpact.formats._atomic import (
     atomic_dir,
     atomic_path,
     check_out_dir,
+    check_out_file,
     to_jsonable,
     write_json,
 )
@@ -80,7 +81,7 @@ __all__ = [
     "run_folder_name", "sweep_runs", "write_sweep",
     "Run", "SCHEMA_VERSION", "SNAPSHOT_DIR", "SNAPSHOT_KEYS", "SOURCES", "Snapshot",
     "Trajectory", "UNITS", "as_table", "atomic_dir", "atomic_path", "bare_run",
-    "check_out_dir", "memory_run",
+    "check_out_dir", "check_out_file", "memory_run",
     "read_frames", "read_projectile_contacts", "read_run", "read_sidecar", "read_snapshot",
     "read_table", "read_trajectory",
     "sidecar_path", "surface_crossing_s", "to_jsonable", "tool_version", "validate",

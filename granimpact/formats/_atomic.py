@@ -28,6 +28,41 @@ def _umask() -> int:
     return mask
 
 
+def _unwritable(path: Path, exc: OSError) -> InputError:
+    where = exc.filename or path.parent
+    return InputError(f"{path} cannot be written: {where}: {exc.strerror}; choose a folder "
+                      "you can write to.")
+
+
+def check_out_file(out) -> Path:
+    """Refuse an output file whose folder cannot be made or written, before any work.
+
+    Raises
+    ------
+    InputError
+        If the nearest existing parent of ``out`` is a file or cannot hold a new entry.
+    """
+    out = Path(out)
+    _probe(out, out.parent)
+    return out
+
+
+def _probe(out: Path, parent: Path) -> None:
+    """Refuse ``out`` unless its nearest existing parent is a folder a folder can be made in
+    (root passes ``os.access`` where the system refuses)."""
+    while not parent.exists():
+        parent = parent.parent
+    if not parent.is_dir():
+        raise InputError(f"--out {out}: {parent} is a file, so the folder cannot be made.")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise InputError(f"--out {out}: {parent} is not writable; choose another folder.")
+    try:
+        os.rmdir(tempfile.mkdtemp(prefix=".granimpact-probe-", dir=parent))
+    except OSError as exc:
+        raise InputError(f"--out {out}: nothing can be written in {parent} ({exc.strerror}); "
+                         "choose another folder.") from None
+
+
 @contextlib.contextmanager
 def atomic_path(path, *, suffix=None):
     """Yield a temporary path beside ``path``; rename it to ``path`` on success.
@@ -41,11 +76,14 @@ def atomic_path(path, *, suffix=None):
         defaults to the suffix of ``path``.
     """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(
-        prefix=f".{path.stem}.", suffix=path.suffix if suffix is None else suffix,
-        dir=path.parent,
-    )
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(
+            prefix=f".{path.stem}.", suffix=path.suffix if suffix is None else suffix,
+            dir=path.parent,
+        )
+    except OSError as exc:
+        raise _unwritable(path, exc) from None
     os.close(fd)
     try:
         yield Path(tmp)
@@ -99,8 +137,11 @@ def atomic_dir(path):
     as it was.
     """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", dir=path.parent))
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", dir=path.parent))
+    except OSError as exc:
+        raise _unwritable(path, exc) from None
     os.chmod(tmp, 0o777 & ~_umask())  # mkdtemp makes 0700; give the usual mode
     try:
         yield tmp
@@ -128,11 +169,5 @@ def check_out_dir(out) -> Path:
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise InputError(f"--out {out} is a file; give a folder (it would hold several files).")
-    parent = out
-    while not parent.exists():
-        parent = parent.parent
-    if not parent.is_dir():
-        raise InputError(f"--out {out}: {parent} is a file, so the folder cannot be made.")
-    if not os.access(parent, os.W_OK | os.X_OK):
-        raise InputError(f"--out {out}: {parent} is not writable; choose another folder.")
+    _probe(out, out)
     return out
