@@ -10,7 +10,6 @@ trajectories written in other units, and puts every run on the common clock
 from __future__ import annotations
 
 import dataclasses
-import math
 from pathlib import Path
 
 import numpy as np
@@ -27,6 +26,7 @@ from granimpact.formats import (
     surface_crossing_s,
 )
 from granimpact.kinematics import read_measurement
+from granimpact.validation import positive
 
 # Beyond these a number in SI units is implausible for this experiment: the
 # usual cause is a file written in cm, cm/s or mm.
@@ -161,25 +161,23 @@ def read_run_input(path) -> Run:
     return on_surface_clock(run)
 
 
+def check_speeds(v0_m_s) -> list | None:
+    """``v0_m_s`` (a number, a sequence, or the command line's ``"1.12,2.38"``) as floats > 0."""
+    if v0_m_s is None:
+        return None
+    if isinstance(v0_m_s, str):
+        v0_m_s = [v for v in v0_m_s.split(",") if v.strip()] or [v0_m_s]
+    elif not isinstance(v0_m_s, (list, tuple)):
+        v0_m_s = [v0_m_s]
+    return [positive("v0_m_s", v, "Give the impact speed in m/s, like --v0 2.38.")
+            for v in v0_m_s]
+
+
 def _speeds(v0_m_s, n_own: int) -> list:
     """One impact speed per own measurement (a number serves them all)."""
-    if v0_m_s is None:
+    speeds = check_speeds(v0_m_s)
+    if speeds is None:
         return [None] * n_own
-    if isinstance(v0_m_s, str):  # the command line's "1.12,2.38"
-        v0_m_s = [v for v in v0_m_s.split(",") if v.strip()]
-    elif isinstance(v0_m_s, (int, float)):
-        v0_m_s = [v0_m_s]
-    speeds = []
-    for v in v0_m_s:
-        try:
-            v = float(v)
-        except (TypeError, ValueError):
-            raise InputError(f"--v0 {v!r} is not a number; give the impact speed in m/s, "
-                             "like --v0 2.38.") from None
-        if not math.isfinite(v) or v <= 0:
-            raise InputError(f"--v0 {v:g}: an impact speed is a positive number of m/s, "
-                             "like --v0 2.38.")
-        speeds.append(v)
     if len(speeds) == 1:
         return speeds * n_own
     if len(speeds) != n_own:

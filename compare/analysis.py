@@ -20,12 +20,13 @@ import pandas as pd
 from compare import _checks as chk
 from compare import fits, forces, spectra
 from compare._result import FitResult
-from compare._runs import Run, load_inputs
+from compare._runs import Run, check_speeds, load_inputs
 from compare.regimes import Regimes, find_regimes, regime_time
 from granimpact import constants as C
 from granimpact import validation as V
 from granimpact.errors import InputError
 from granimpact.formats import atomic_path, check_out_dir, to_jsonable, tool_version, write_json
+from granimpact.kinematics import parse_units
 
 PAPER = {
     "alpha_s_per_cm": C.ALPHA_S_PER_CM,
@@ -464,6 +465,8 @@ def analyse(inputs, *, impact_end_s=C.IMPACT_END_S, collapse_s=C.COLLAPSE_S,
         force_times_s = _force_times(force_times_s)
     if projectile_mass_kg is not None:
         projectile_mass_kg = _mass(projectile_mass_kg)
+    v0_m_s = check_speeds(v0_m_s)
+    parse_units(units)
     if isinstance(inputs, (str, Path, Run)):
         inputs = [inputs]
     inputs = list(inputs)

@@ -71,8 +71,8 @@ def _cases(traj):
          ("run", "spectrum_quantity", "force_laws")),
         (analysis.analyse_forces, {"runs": []}, ("times_s", "penetration_s"), ("runs",)),
         (analysis.analyse, {"inputs": []}, ("rate_hz", "band_hz", "force_times_s",
-                                            "projectile_mass_kg"),
-         ("inputs", "spectrum_quantity", "force_laws", "progress")),
+                                            "projectile_mass_kg", "v0_m_s"),
+         ("inputs", "spectrum_quantity", "force_laws", "units", "progress")),
     ]
 
 
