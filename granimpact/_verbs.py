@@ -90,8 +90,9 @@ def _register_track(sub) -> None:
 # ------------------------------------------------------------------ simulate
 def _simulate(args) -> int:
     import simulate
+    from granimpact import calibration
 
-    run = simulate.run_drop(**keywords(args))
+    run = simulate.run_drop(**calibration.with_params_from(keywords(args), preset="paper"))
     m = run.meta
     return _done(args, f"wrote {run.path}/: {m['steps']:,} steps in {m['wall_s']:.1f} s, "
                        f"{len(run.snapshots)} snapshot(s); v0 = {m['v0_m_s']:g} m/s",
@@ -129,6 +130,7 @@ def _bench(args) -> int:
 
 def _register_simulate(sub) -> None:
     import simulate
+    from granimpact import calibration
 
     p = _verb(sub, "simulate", help="run the paper's MD model for one drop",
               description="Drop the projectile into a prepared bed and record the run folder "
@@ -139,6 +141,9 @@ def _register_simulate(sub) -> None:
                 required=("--out",), helps={"--out": "run folder to write"})
     add_options(p, simulate.run_drop, *_CONTACT, group="contact parameters (default: the "
                 "preset's, the paper's for every preset)")
+    add_options(p, calibration.contact_from, "--params-from",
+                group="contact parameters (default: the preset's, the paper's for every "
+                      "preset)")
     p.set_defaults(func=_simulate)
 
     p = _verb(sub, "footage", help="film a simulated run as a high-speed camera would",
@@ -291,9 +296,11 @@ def _sweep_line(m: dict, out) -> str:
 
 
 def _sweep(args) -> int:
-    from granimpact import sweep
+    from granimpact import calibration, sweep
 
-    m = sweep.sweep(**keywords(args))
+    kw = keywords(args)
+    m = sweep.sweep(**calibration.with_params_from(
+        kw, preset=sweep.get_profile(kw.get("profile", "quick")).preset))
     _done(args, _sweep_line(m, args.out), {"out": args.out, **m["counts"],
                                           "runs": [{k: e[k] for k in ("key", "v0_m_s", "seed",
                                                                         "state", "wall_s")}
@@ -311,7 +318,7 @@ def _reproduce(args) -> int:
 
 
 def _register_sweep(sub) -> None:
-    from granimpact import sweep
+    from granimpact import calibration, sweep
 
     p = _verb(sub, "sweep", help="run an ensemble: every (v0, seed) an independent drop",
               description="Run every impact speed on --runs beds (seeds --seed, --seed + 1, "
@@ -329,6 +336,8 @@ def _register_sweep(sub) -> None:
                        "--seed": "seed of the first run's bed (the runs use seed, seed + 1, "
                                  "...)"})
     add_options(p, sweep.sweep, *_CONTACT, "--damping", "--tangential",
+                group="contact law (default: the preset's)")
+    add_options(p, calibration.contact_from, "--params-from",
                 group="contact law (default: the preset's)")
     add_options(p, sweep.sweep, "--scheduler", "--workers", "--threads", group="where it runs")
     p.set_defaults(func=_sweep)
@@ -348,7 +357,94 @@ def _register_sweep(sub) -> None:
     p.set_defaults(func=_reproduce)
 
 
+# ------------------------------------------------------------------ calibrate, predict
+def _calibrate(args) -> int:
+    from granimpact import calibration
+
+    r = calibration.calibrate(args.tracked, **keywords(args))
+    fitted = ", ".join(
+        f"{calibration._short(k)} = {r['parameters'][k]:.4g}"
+        + (f" +- {r['uncertainty'][k]['sigma']:.2g}" if r["uncertainty"][k]["sigma"] else "")
+        for k in r["fitted"])
+    n = sum(t["kind"] == "search" for t in r["trials"])
+    return _done(args, f"wrote {args.out}/calibration.json: {fitted} ({r['uncertainty_method']}"
+                       f"), loss {r['loss_at_best']:.3g} at the best point, seed noise "
+                       f"{r['noise']['loss'] or float('nan'):.2g}, {n} trial(s); report "
+                       f"{args.out}/index.html",
+                 {"out": args.out, "parameters": r["parameters"],
+                  "uncertainty": r["uncertainty"], "loss_at_best": r["loss_at_best"],
+                  "noise": r["noise"]["loss"], "trials": n})
+
+
+def _predict(args) -> int:
+    from granimpact import calibration
+
+    r = calibration.predict(args.calibration, args.tracked, **keywords(args))
+    a = r["alpha_s_per_cm"]
+
+    def alpha(x):
+        return "none" if not x or x.get("value") is None else f"{x['value']:.5f}"
+
+    drops = "; ".join(f"{d['name']} (v0 {d['v0_m_s']:.3g} m/s) loss {d['loss']:.3g}"
+                      for d in r["drops"])
+    return _done(args, f"wrote {args.out}/prediction.json: {drops}; alpha experiment "
+                       f"{alpha(a['experiment'])}, prediction {alpha(a['prediction'])} s/cm; "
+                       f"report {args.out}/report/index.html",
+                 {"out": args.out, **{k: r[k] for k in ("drops", "alpha_s_per_cm")}})
+
+
+def _register_calibrate(sub) -> None:
+    from granimpact import calibration
+
+    p = _verb(sub, "calibrate", help="fit contact parameters to one tracked drop",
+              description="Fit --params of the contact law so that the simulated drop at "
+                          "the tracked v0 matches the tracked y(t) and v(t) over --window: "
+                          "Optuna's TPE sampler asks --batch trials at a time, each --seeds "
+                          "keyed runs on the same beds, run on Dask. Writes "
+                          "OUT/calibration.json (best values, uncertainties, noise, every "
+                          "trial), OUT/index.html and OUT/figures/; run again, it reuses its "
+                          "finished trials and runs.")
+    p.add_argument("tracked", metavar="TRACKED.csv", help="a tracked trajectory (its sidecar "
+                   "holds v0)")
+    add_options(p, calibration.calibrate, "--out", "--params", "--bounds", "--budget",
+                "--seeds", "--seed", "--batch", "--window", "--profile", "--preset", "--dt",
+                "--no-progress", "--json", required=("--out",),
+                helps={"--out": "folder for calibration.json, trials.json, index.html, "
+                                "figures/ and sweep/",
+                       "--seed": "the first bed seed (each trial runs seed, seed + 1, ...) "
+                                 "and the sampler's seed",
+                       "--preset": "the bed and projectile: a preset name (paper, small, "
+                                   "tiny) or a JSON file of the lab's own (sections bed, "
+                                   "projectile; docs/calibration.md)"})
+    add_options(p, calibration.calibrate, "--scheduler", "--workers", "--threads",
+                group="where it runs")
+    p.set_defaults(func=_calibrate)
+
+    p = _verb(sub, "predict", help="simulate other drops with calibrated parameters and "
+                                   "compare them with their footage",
+              description="Simulate each tracked drop at its own v0 with the calibration's "
+                          "parameters, bed and seeds; write OUT/prediction.json (loss and "
+                          "residuals per drop, alpha of experiment and prediction), "
+                          "OUT/residuals.csv, OUT/figures/ and the compare report "
+                          "OUT/report/index.html. A calibration from another bed is refused.")
+    p.add_argument("calibration", metavar="CALIBRATION.json", help="granimpact calibrate's "
+                   "calibration.json")
+    p.add_argument("tracked", nargs="+", metavar="TRACKED.csv", help="tracked trajectories "
+                   "of the other drops")
+    add_options(p, calibration.predict, "--out", "--preset", "--window", "--no-progress",
+                "--json", required=("--out",),
+                helps={"--out": "folder for prediction.json, residuals.csv, figures/, "
+                                "report/ and sweep/",
+                       "--preset": "the bed of these drops, checked against the "
+                                   "calibration's (none: the calibration's)",
+                       "--window": "the loss's window, START,END in s after impact "
+                                   "(none: the calibration's)"})
+    add_options(p, calibration.predict, "--scheduler", "--workers", "--threads",
+                group="where it runs")
+    p.set_defaults(func=_predict)
+
+
 REGISTER = (_register_simulate, _register_track, _register_compare, _register_plot,
-            _register_sweep,
+            _register_sweep, _register_calibrate,
             _register_demo)
 """Each adds its verbs to the subparsers, in help order."""

@@ -275,6 +275,23 @@ VOCABULARY: dict[str, Option] = _opts(
            "settings (its runs are removed) instead of refusing", None, switch=True),
     Option("--run", "run", "make the profile's sweep first, in OUT/sweep (resumed if there)",
            None, switch=True),
+    # ----------------------------------------------------------- calibration
+    Option("--params", "params", "contact parameters to fit, comma-separated, of k, "
+           "gamma_n, gamma_s, mu", str, metavar="NAME,..."),
+    Option("--bounds", "bounds", "search ranges, NAME=LOW:HIGH comma-separated, like "
+           "mu=0.1:1.0,gamma_s=1e3:5e4 (default: mu 0.1:1, gamma_s 1e3:5e4, k 1e3:1e4, "
+           "gamma_n 1e3:1e5)", str, metavar="N=LO:HI,..."),
+    Option("--budget", "budget", "search trials, each --seeds runs (one check trial at the "
+           "best point follows)", int, metavar="N"),
+    Option("--seeds", "seeds", "bed seeds per trial, --seed, --seed + 1, ..., the same for "
+           "every trial (2 or more measure the noise)", int, metavar="N"),
+    Option("--batch", "batch", "trials asked of the sampler and run at once on Dask", int,
+           metavar="N"),
+    Option("--window", "window_s", "the loss's window, START,END in s after impact", _pair,
+           metavar="START,END"),
+    Option("--params-from", "params_from", "take k, gamma_n, gamma_s and mu from a "
+           "calibration.json (granimpact calibrate); a contact flag given beside it wins; "
+           "refused for another bed (default: none)", str, metavar="CALIBRATION.json"),
 )
 
 

@@ -462,6 +462,14 @@ def local_layout(n_runs: int, *, workers: int | None = None, threads: int | None
     return workers, threads
 
 
+def connect(scheduler: str | None = None, *, runs: int = 1, workers: int | None = None,
+            threads: int | None = None):
+    """A Dask client for several :func:`execute` calls: a context manager yielding
+    ``(client, threads per run, where)``; a LocalCluster sized for ``runs`` runs at a
+    time (:func:`local_layout`), or the ``scheduler`` at that address."""
+    return _client(scheduler, runs, workers, threads)
+
+
 @contextlib.contextmanager
 def _client(scheduler: str | None, n_runs: int, workers, threads):
     """A Dask client on ``scheduler``, or on a LocalCluster of one-thread workers."""
@@ -552,7 +560,7 @@ def _bar(total: int, done: int, progress: bool):
 
 def execute(configs, *, out, settings: dict | None = None, scheduler: str | None = None,
             workers: int | None = None, threads: int | None = None, merge: bool = False,
-            progress: bool = True) -> dict:
+            progress: bool = True, connection=None) -> dict:
     """Run configurations (:func:`run_config`) into a sweep folder; the sweep engine.
 
     Parameters
@@ -574,6 +582,9 @@ def execute(configs, *, out, settings: dict | None = None, scheduler: str | None
         folder); by default the manifest lists exactly ``configs``.
     progress : bool
         A progress bar counting runs (finished, running, failed) with an ETA.
+    connection : tuple, optional
+        What :func:`connect` yields: a Dask client kept open across several
+        calls (a calibration's batches), instead of one made for this call.
 
     Returns
     -------
@@ -615,7 +626,7 @@ def execute(configs, *, out, settings: dict | None = None, scheduler: str | None
     try:
         with contextlib.ExitStack() as stack:
             if todo:  # connect before anything is written
-                client, n_threads, where = stack.enter_context(
+                client, n_threads, where = connection or stack.enter_context(
                     _client(scheduler, len(todo), workers, threads))
                 manifest.extra["scheduler"] = where
             (out / RUNS_DIR).mkdir(parents=True, exist_ok=True)
