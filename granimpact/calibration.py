@@ -97,10 +97,10 @@ LOG_SCALED = ("k_N_per_m", "gamma_n_per_s", "gamma_s_per_s")
 WINDOW_S = (0.0, C.COLLAPSE_S)
 """The loss's window, s after impact: the impact and penetration regimes (to 0.15 s)."""
 
-MARGIN_S = 0.02
+MARGIN_S = 0.03
 """Simulated beyond the window's end, s: the simulator's t = 0 is its first contact,
 before the surface crossing both trajectories are put on (1-3 ms on the paper's bed;
-up to 20 ms for the tiny preset's light projectile at 1 m/s). A trial whose run still
+up to 30 ms for the tiny preset's light projectile on a rough surface). A trial whose run still
 ends before the window does is recorded as failed, with that reason."""
 
 
@@ -831,7 +831,8 @@ def _landscape(plan: _Plan, result: dict):
         ax.plot(x, L, "o", ms=4, color="C0", label="trials")
         ax.axvline(best[k], color="C3", lw=1, label="best")
         ax.axvspan(*unc[k]["interval"], color="C3", alpha=0.15, label="uncertainty")
-        ax.set(xlabel=label(k), ylabel="loss", xscale="log" if k in LOG_SCALED else "linear")
+        ax.set(xlabel=label(k), ylabel="loss", xscale="log" if k in LOG_SCALED else "linear",
+               xlim=plan.bounds[k])
         ax.legend()
         return fig
     n = len(pairs)
@@ -850,8 +851,9 @@ def _landscape(plan: _Plan, result: dict):
                     fmt="*", ms=10, color="C3", label="best +- uncertainty")
         ax.set(xlabel=label(ki), ylabel=label(kj),
                xscale="log" if ki in LOG_SCALED else "linear",
-               yscale="log" if kj in LOG_SCALED else "linear")
-        ax.legend(loc="upper right")
+               yscale="log" if kj in LOG_SCALED else "linear",
+               xlim=plan.bounds[ki], ylim=plan.bounds[kj])
+        ax.legend(loc="best")
     fig.colorbar(sc, ax=axes.tolist(), label="log10 loss")
     return fig
 
@@ -980,9 +982,10 @@ def _check_projectile(cal: dict, exp: dict) -> None:
     d = (exp["meta"].get("options") or {}).get("diameter_m") or exp["meta"].get("diameter_m")
     mine = cal["setup"]["preset"]["projectile"]["diameter_m"]
     if d is not None and abs(float(d) - mine) > 0.01 * mine:
-        raise InputError(f"{exp['path']} was tracked with a {float(d) * 100:.3g} cm projectile; "
-                         f"the calibration's is {mine * 100:.3g} cm: calibrate on a drop of "
-                         "this projectile.")
+        warnings.warn(f"{exp['path']} was tracked with a {float(d) * 100:.3g} cm projectile; "
+                      f"the calibration's is {mine * 100:.3g} cm: the prediction is for the "
+                      "calibration's projectile (calibrate on a drop of this one)", Note,
+                      stacklevel=3)
 
 
 def predict(calibration, tracked, *, out, preset=None, window_s=None,

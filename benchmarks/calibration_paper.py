@@ -1,0 +1,178 @@
+"""The paper's question and the cost of a calibration (docs/calibration.md).
+
+``paper``: calibrate mu and gamma_s on the bundled 2.38 m/s sample (tracked at 1000 fps),
+then predict drops at 1.12 and 3.63 m/s: footage rendered as the sample was
+(:mod:`tracking.artificial`, the paper's constant deceleration, alpha = 0.0064 s/cm) and
+tracked the same way, and say whether the calibrated model gives a = alpha v0 g with one
+alpha. ``identify``: the known answer; an "experiment" simulated at known parameters on a
+bed seed the calibration never uses (its trajectory sampled at 1 kHz, not filmed and
+tracked), calibrated from the paper's values; prints the recovered values and the
+uncertainty the calibration reports, for each point of ``POINTS``.
+
+Usage::
+
+    python benchmarks/calibration_paper.py paper OUT [--budget 40] [--seeds 2] [--workers 2]
+    python benchmarks/calibration_paper.py identify OUT [--preset tiny] [--budget 30] \
+        [--seeds 4] [--v0 2.0] [--window 0,0.03] [--duration 0.07] [--dt 5e-6]
+
+Each step prints its wall time and the CPU (lscpu); a step run again reuses its finished
+trials and runs (the calibration's keys).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import sys
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE.parent / "sample_data"))
+sys.path.insert(0, str(HERE))
+
+POINTS = ({"mu": 0.45, "gamma_s_per_s": 1.6e4}, {"mu": 0.2, "gamma_s_per_s": 4e3},
+          {"mu": 0.7, "gamma_s_per_s": 3e4})
+"""The known points of ``identify``: the issue's (0.45, 1.6e4) and two others."""
+
+EXPERIMENT_SEED = 100
+"""The bed seed of ``identify``'s experiments: the calibrations use seeds 0, 1, ..."""
+
+
+def _say(t0, msg):
+    print(f"[{time.perf_counter() - t0:7.1f} s] {msg}", flush=True)
+
+
+def _track(video: Path, out: Path) -> Path:
+    import tracking
+
+    tracking.track_videos([video], fps=1000.0, out=out, progress=False)
+    return out / f"{video.stem}.csv"
+
+
+def _footage(v0: float, out: Path) -> Path:
+    """The sample's scene at another v0 (the frame made tall enough for the deeper stop)."""
+    from make_sample_video import SCENE
+
+    from granimpact import constants as C
+    from tracking.artificial import render_drop, write_video
+
+    a = SCENE.alpha_s_cm * v0 * 100 * C.G_M_S2
+    depth_cm = v0 ** 2 / (2 * a) * 100
+    height = int(SCENE.surface_y_px + (depth_cm + SCENE.diameter_m * 100 + 3) * SCENE.px_per_cm)
+    height = max(SCENE.height_px, height + (-height) % 16)
+    scene = dataclasses.replace(SCENE, v0_m_s=v0, height_px=height, seed=int(v0 * 100))
+    frames, _ = render_drop(scene)
+    path = out / f"drop_v{int(round(v0 * 100))}.avi"
+    out.mkdir(parents=True, exist_ok=True)
+    write_video(frames, path, fps=30.0, codec="mp4v")
+    return path
+
+
+def paper(out: Path, *, budget: int, seeds: int, workers: int | None) -> None:
+    from bench_tracking import _cpu
+
+    from granimpact.calibration import calibrate, predict
+    from granimpact.pipeline import SAMPLE_VIDEO
+
+    t0 = time.perf_counter()
+    _say(t0, f"CPU: {_cpu()}")
+    sample = _track(SAMPLE_VIDEO, out / "track")
+    others = [_track(_footage(v, out / "footage"), out / "track") for v in (1.12, 3.63)]
+    _say(t0, f"tracked {sample.name}, {', '.join(p.name for p in others)}")
+    t1 = time.perf_counter()
+    cal = calibrate(sample, out=out / "calibration", budget=budget, seeds=seeds,
+                    workers=workers, progress=False)
+    n_runs = sum(len(t.get("run_keys", [])) for t in cal["trials"])
+    _say(t0, f"calibration: {time.perf_counter() - t1:.0f} s for {len(cal['trials'])} "
+             f"trials ({n_runs} runs), budget {budget}, {seeds} seeds")
+    for k in cal["fitted"]:
+        u = cal["uncertainty"][k]
+        _say(t0, f"  {k} = {cal['parameters'][k]:.4g} +- {u['sigma']} "
+                 f"[{u['interval'][0]:.4g}, {u['interval'][1]:.4g}] ({cal['uncertainty_method']})")
+    _say(t0, f"  loss at best {cal['loss_at_best']:.4g}, noise {cal['noise']['loss']}")
+    t1 = time.perf_counter()
+    pred = predict(out / "calibration" / "calibration.json", [sample, *others],
+                   out=out / "prediction", workers=workers, progress=False)
+    _say(t0, f"prediction: {time.perf_counter() - t1:.0f} s")
+    for d in pred["drops"]:
+        _say(t0, f"  {d['name']}: v0 {d['v0_m_s']:.4f} m/s, loss {d['loss']:.4g}, "
+                 f"rms dy {d['rms_y_m'] * 100:.3g} cm, rms dv {d['rms_v_m_s'] * 100:.3g} cm/s")
+    _say(t0, f"  alpha (s/cm): {json.dumps(pred['alpha_s_per_cm'])}")
+    runs = out / "prediction" / "report" / "runs.csv"
+    _say(t0, f"  per-run a/(v0 g): see {runs}")
+
+
+def identify(out: Path, *, preset: str, budget: int, seeds: int, v0: float, window,
+             duration: float, dt: float, workers: int | None) -> None:
+    from bench_tracking import _cpu
+
+    import simulate
+    from granimpact.calibration import calibrate
+    from granimpact.formats import surface_crossing_s, write_trajectory
+
+    t0 = time.perf_counter()
+    _say(t0, f"CPU: {_cpu()}")
+    rows = []
+    for i, point in enumerate(POINTS):
+        run = simulate.run_drop(v0, preset=preset, duration_s=duration, dt_s=dt,
+                                seed=EXPERIMENT_SEED, snapshot_times_s=(),
+                                contact_windows_s=(), progress=False, **point)
+        d = run.trajectory.data
+        shift, _ = surface_crossing_s(d)
+        d = d.assign(t_s=d["t_s"] - shift)
+        step = max(1, int(round(1e-3 / (d["t_s"].iloc[1] - d["t_s"].iloc[0]))))
+        d = d.iloc[::step][["t_s", "y_m", "v_m_s", "a_m_s2"]].reset_index(drop=True)
+        exp = out / f"point{i}" / "experiment"
+        write_trajectory(exp, d, {"source": "tracking", "v0_m_s": v0,
+                                  "made_by": f"simulate.run_drop {point}, seed "
+                                             f"{EXPERIMENT_SEED}, {preset}, sampled at 1 kHz"})
+        t1 = time.perf_counter()
+        cal = calibrate(exp.with_suffix(".csv"), out=out / f"point{i}" / "calibration",
+                        preset=preset, dt_s=dt, window_s=window, budget=budget, seeds=seeds,
+                        workers=workers, progress=False)
+        row = {"truth": point, "wall_s": round(time.perf_counter() - t1, 1),
+               "method": cal["uncertainty_method"], "loss_at_best": cal["loss_at_best"],
+               "noise": cal["noise"]["loss"]}
+        for k, truth in point.items():
+            u = cal["uncertainty"][k]
+            lo, hi = u["interval"]
+            row[k] = {"found": cal["parameters"][k], "sigma": u["sigma"],
+                      "interval": [lo, hi], "truth_inside": bool(lo <= truth <= hi)}
+        rows.append(row)
+        _say(t0, json.dumps(row))
+    print("| truth mu, gamma_s | found mu (interval) | found gamma_s (interval) | "
+          "inside | loss at best / noise |")
+    for r in rows:
+        m, g = r["mu"], r["gamma_s_per_s"]
+        print(f"| {r['truth']['mu']:g}, {r['truth']['gamma_s_per_s']:.3g} | {m['found']:.3f} "
+              f"({m['interval'][0]:.3f}-{m['interval'][1]:.3f}) | {g['found']:.3g} "
+              f"({g['interval'][0]:.3g}-{g['interval'][1]:.3g}) | "
+              f"{'yes' if m['truth_inside'] else 'no'}, {'yes' if g['truth_inside'] else 'no'} "
+              f"| {r['loss_at_best']:.3g} / {r['noise']:.2g} |")
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("what", choices=("paper", "identify"))
+    ap.add_argument("out", type=Path)
+    ap.add_argument("--budget", type=int)
+    ap.add_argument("--seeds", type=int)
+    ap.add_argument("--workers", type=int)
+    ap.add_argument("--preset", default="tiny")
+    ap.add_argument("--v0", type=float, default=2.0)
+    ap.add_argument("--window", default="0,0.03")
+    ap.add_argument("--duration", type=float, default=0.07)
+    ap.add_argument("--dt", type=float, default=5e-6)
+    a = ap.parse_args(argv)
+    if a.what == "paper":
+        paper(a.out, budget=a.budget or 40, seeds=a.seeds or 2, workers=a.workers)
+    else:
+        identify(a.out, preset=a.preset, budget=a.budget or 30, seeds=a.seeds or 4, v0=a.v0,
+                 window=tuple(float(x) for x in a.window.split(",")), duration=a.duration,
+                 dt=a.dt, workers=a.workers)
+
+
+if __name__ == "__main__":
+    main()

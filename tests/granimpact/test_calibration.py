@@ -1,0 +1,300 @@
+"""granimpact calibrate and predict on the tiny preset: real Optuna trials, reruns, bad input.
+
+The "experiment" is the simulator itself at known parameters (mu = 0.45, gamma_s = 1.6e4)
+on a bed seed the calibrations never use (100), sampled at 1 kHz as a camera would; the
+calibrations run short tiny-bed drops (2 m/s, 0.03 s window, 5 us step: a few tenths of a
+second each).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import simulate
+from granimpact import calibration as K
+from granimpact import cli
+from granimpact.errors import InputError, Note
+from granimpact.formats import read_run, read_sweep, surface_crossing_s, write_trajectory
+
+TRUTH = {"mu": 0.45, "gamma_s_per_s": 1.6e4}
+TINY = dict(preset="tiny", dt_s=5e-6, window_s=(0.0, 0.03),
+            bounds="mu=0.2:0.8,gamma_s=3e3:3e4", seeds=2, progress=False)
+TINY_CLI = ["--preset", "tiny", "--dt", "5e-6", "--window", "0,0.03",
+            "--bounds", "mu=0.2:0.8,gamma_s=3e3:3e4", "--no-progress"]
+
+
+def _experiment(path: Path, v0: float, seed: int, **contact) -> Path:
+    run = simulate.run_drop(v0, preset="tiny", duration_s=0.06, dt_s=5e-6, seed=seed,
+                            snapshot_times_s=(), contact_windows_s=(), progress=False,
+                            **contact)
+    d = run.trajectory.data
+    shift, _ = surface_crossing_s(d)
+    d = d.assign(t_s=d["t_s"] - shift).iloc[::100][["t_s", "y_m", "v_m_s", "a_m_s2"]]
+    write_trajectory(path, d.reset_index(drop=True), {"source": "tracking", "v0_m_s": v0})
+    return path.with_suffix(".csv")
+
+
+@pytest.fixture(scope="module")
+def drops(tmp_path_factory):
+    where = tmp_path_factory.mktemp("drops")
+    return {v0: _experiment(where / f"drop{int(v0 * 100)}", v0, 100 + i, **TRUTH)
+            for i, v0 in enumerate((2.0, 1.5, 2.5))}
+
+
+@pytest.fixture(scope="module")
+def calibrated(drops, tmp_path_factory):
+    out = tmp_path_factory.mktemp("cal")
+    result = K.calibrate(drops[2.0], out=out, budget=6, **TINY)
+    return out, result
+
+
+def _fingerprint(folder: Path) -> dict:
+    return {str(f.relative_to(folder)): (f.stat().st_mtime_ns,
+                                         hashlib.sha256(f.read_bytes()).hexdigest())
+            for f in sorted(folder.rglob("*")) if f.is_file()}
+
+
+def _started(out: Path) -> int:
+    lines = (out / "sweep" / "events.jsonl").read_text().splitlines()
+    return sum(json.loads(line)["event"] == "started" for line in lines)
+
+
+# ------------------------------------------------------------------ a calibration
+def test_a_tiny_calibration_writes_its_files_and_every_trial(calibrated):
+    out, r = calibrated
+    for name in ("calibration.json", "trials.json", "index.html",
+                 "figures/calibration_overlay.png", "figures/calibration_overlay.svg",
+                 "figures/loss_landscape.png", "figures/loss_landscape.svg"):
+        assert (out / name).stat().st_size > 0, name
+    assert json.loads((out / "calibration.json").read_text())["parameters"] == r["parameters"]
+    search = [t for t in r["trials"] if t["kind"] == "search"]
+    assert len(search) == 6 and r["trials"][-1]["kind"] == "check"
+    assert search[0]["params"] == {"mu": 0.28, "gamma_s_per_s": 8000.0}  # the paper's first
+    for t in search:
+        assert 0.2 <= t["params"]["mu"] <= 0.8 and 3e3 <= t["params"]["gamma_s_per_s"] <= 3e4
+        if t["state"] == "failed":  # the tiny projectile can hang above the mean surface
+            assert "before the loss's window does" in t["error"] and t["loss"] is None
+            continue
+        assert t["state"] == "finished" and len(t["loss_per_seed"]) == 2 and t["loss"] > 0
+    assert sum(t["state"] == "finished" for t in search) >= 4
+    # the unfitted parameters are the preset's; the fitted ones have an uncertainty
+    assert r["parameters"]["k_N_per_m"] == simulate.get_preset("tiny").model.k_N_per_m
+    assert set(r["uncertainty"]) == {"mu", "gamma_s_per_s"}
+    assert r["uncertainty_method"] in ("quadratic", "bracket")
+    assert r["noise"]["loss"] > 0 and r["noise"]["y_spread_m"] > 0
+    assert r["loss_at_best"] == r["trials"][-1]["loss"]
+    assert r["trials"][-1]["params"] == {k: r["parameters"][k] for k in r["fitted"]}
+    assert r["setup"]["seeds"] == [0, 1] and r["setup"]["preset"]["name"] == "tiny"
+    assert "scales" in r["loss"]["weighting"] and r["loss"]["window_s"] == [0.0, 0.03]
+    assert 'alt=\'loss_landscape\'' in (out / "index.html").read_text()
+
+
+def test_each_run_records_the_contact_values_it_used(calibrated):
+    out, r = calibrated
+    trial = r["trials"][3]
+    m = read_sweep(out / "sweep")
+    entry = next(e for e in m["runs"] if e["key"] == trial["run_keys"][0])
+    run = read_run(out / "sweep" / entry["folder"])
+    model = run.meta["config"]["model"]
+    assert model["mu"] == pytest.approx(trial["params"]["mu"])
+    assert model["gamma_s_per_s"] == pytest.approx(trial["params"]["gamma_s_per_s"])
+    assert run.meta["contact_overrides"]["mu"] == pytest.approx(trial["params"]["mu"])
+
+
+def test_a_rerun_reuses_every_finished_trial_and_run(calibrated, drops):
+    out, r = calibrated
+    runs_before, started = _fingerprint(out / "sweep" / "runs"), _started(out)
+    again = K.calibrate(drops[2.0], out=out, budget=6, **TINY)
+    assert _fingerprint(out / "sweep" / "runs") == runs_before  # no file touched
+    assert _started(out) == started  # no run started
+    assert [t["params"] for t in again["trials"]] == [t["params"] for t in r["trials"]]
+    assert again["parameters"] == r["parameters"]
+
+
+def test_a_larger_budget_adds_trials_after_the_finished_ones(calibrated, drops, tmp_path):
+    out, r = calibrated
+    import shutil
+
+    copy = tmp_path / "cal"
+    shutil.copytree(out, copy)
+    started = _started(copy)
+    more = K.calibrate(drops[2.0], out=copy, budget=8, **TINY)
+    search = [t for t in more["trials"] if t["kind"] == "search"]
+    assert [t["params"] for t in search[:6]] == [t["params"] for t in r["trials"][:6]]
+    assert len(search) == 8
+    assert _started(copy) - started <= 3 * 2  # two new trials and a new check, 2 seeds each
+
+
+# ------------------------------------------------------------------ the uncertainty
+def test_the_quadratic_recovers_a_known_curvature():
+    # loss = 1 + ((u - 0.4) / 0.1)^2 + ((w - 0.6) / 0.2)^2 in unit coordinates; noise 0.25:
+    # the parameters within 0.25 of the minimum lie 0.05 and 0.1 from it
+    bounds = {"mu": (0.0, 1.0), "gamma_s_per_s": (1e3, 1e5)}
+    rng = np.random.default_rng(1)
+    trials = []
+    for i in range(40):
+        u, w = rng.uniform(0, 1, 2)
+        trials.append({"kind": "search", "number": i,
+                       "loss": 1 + ((u - 0.4) / 0.1) ** 2 + ((w - 0.6) / 0.2) ** 2,
+                       "params": {"mu": u, "gamma_s_per_s": 10 ** (3 + 2 * w)}})
+    res = K.uncertainty(trials, ("mu", "gamma_s_per_s"), bounds, 0.25)
+    assert res["method"] == "quadratic"
+    assert res["best"]["mu"] == pytest.approx(0.4, abs=1e-9)
+    assert res["best"]["gamma_s_per_s"] == pytest.approx(10 ** 4.2, rel=1e-9)
+    assert res["sigma"]["mu"] == pytest.approx(0.05, rel=1e-6)
+    lo, hi = res["interval"]["gamma_s_per_s"]
+    assert math.log10(lo) == pytest.approx(4.2 - 0.2, abs=1e-9)
+    assert math.log10(hi) == pytest.approx(4.2 + 0.2, abs=1e-9)
+
+
+def test_a_surface_without_a_minimum_falls_back_to_the_bracket():
+    bounds = {"mu": (0.0, 1.0)}
+    trials = [{"kind": "search", "number": i, "loss": 5 - (u - 0.5) ** 2 + 0.01 * i,
+               "params": {"mu": u}} for i, u in enumerate(np.linspace(0, 1, 9))]
+    res = K.uncertainty(trials, ("mu",), bounds, 0.05)
+    assert res["method"] == "bracket" and "no minimum" in res["reason"]
+    assert res["best"]["mu"] == 0.0
+
+
+def test_the_stable_limit_is_the_contact_models():
+    model = simulate.get_preset("tiny").model
+    m_min = simulate.get_preset("tiny").bed.m_small_kg
+    for key in ("k_N_per_m", "gamma_n_per_s", "gamma_s_per_s"):
+        limit = K.stable_limit(key, model, m_min, 5e-6)
+        assert dataclasses.replace(model, **{key: 0.999 * limit}).stable_dt_s(m_min) > 5e-6
+        assert dataclasses.replace(model, **{key: 1.001 * limit}).stable_dt_s(m_min) < 5e-6
+
+
+# ------------------------------------------------------------------ predict
+def test_predict_simulates_the_other_drops_and_compares_them(calibrated, drops, tmp_path):
+    out, r = calibrated
+    assert cli.main(["predict", str(out / "calibration.json"), str(drops[1.5]),
+                     str(drops[2.5]), "--out", str(tmp_path / "p"), "--no-progress",
+                     "--json"]) == 0
+    p = json.loads((tmp_path / "p" / "prediction.json").read_text())
+    assert [d["v0_m_s"] for d in p["drops"]] == [1.5, 2.5]
+    assert p["parameters"] == {k: r["parameters"][k] for k in p["parameters"]}
+    assert all(d["loss"] > 0 and d["rms_y_m"] > 0 for d in p["drops"])
+    assert set(p["alpha_s_per_cm"]) == {"experiment", "prediction"}
+    for name in ("residuals.csv", "figures/prediction.png", "report/index.html"):
+        assert (tmp_path / "p" / name).stat().st_size > 0, name
+    # the runs are the calibration's seeds at each drop's own v0, with its parameters
+    runs = read_sweep(tmp_path / "p" / "sweep")["runs"]
+    assert sorted((e["v0_m_s"], e["seed"]) for e in runs) == [(1.5, 0), (1.5, 1), (2.5, 0),
+                                                              (2.5, 1)]
+    assert all(e["config"]["mu"] == r["parameters"]["mu"] for e in runs)
+
+
+# ------------------------------------------------------------------ --params-from
+def test_params_from_round_trips_through_simulate_and_sweep(calibrated, tmp_path):
+    out, r = calibrated
+    cal = str(out / "calibration.json")
+    run_args = ["--v0", "1", "--preset", "tiny", "--duration", "0.01", "--dt", "5e-6",
+                "--snapshots", "", "--contact-windows", "none", "--no-progress"]
+    assert cli.main(["simulate", *run_args, "--params-from", cal,
+                     "--out", str(tmp_path / "a")]) == 0
+    used = read_run(tmp_path / "a").meta["config"]["model"]
+    for k in ("k_N_per_m", "gamma_n_per_s", "gamma_s_per_s", "mu"):
+        assert used[k] == pytest.approx(r["parameters"][k])
+    assert cli.main(["simulate", *run_args, "--params-from", cal, "--mu", "0.3",
+                     "--out", str(tmp_path / "b")]) == 0  # a flag given beside it wins
+    used = read_run(tmp_path / "b").meta["config"]["model"]
+    assert used["mu"] == 0.3 and used["gamma_s_per_s"] == pytest.approx(
+        r["parameters"]["gamma_s_per_s"])
+    assert cli.main(["sweep", "--v0", "1", "--runs", "1", "--preset", "tiny", "--duration",
+                     "0.01", "--dt", "5e-6", "--snapshots", "", "--no-progress",
+                     "--params-from", cal, "--out", str(tmp_path / "s")]) == 0
+    cfg = read_sweep(tmp_path / "s")["runs"][0]["config"]
+    assert cfg["mu"] == pytest.approx(r["parameters"]["mu"])
+
+
+# ------------------------------------------------------------------ the command line
+def test_the_calibrate_command_runs_and_says_what_it_wrote(drops, tmp_path):
+    done = subprocess.run([sys.executable, "-m", "granimpact", "calibrate", str(drops[2.0]),
+                           "--out", str(tmp_path / "c"), "--budget", "2", "--seeds", "2",
+                           *TINY_CLI],
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    last = done.stdout.strip().splitlines()[-1]
+    assert last.startswith(f"wrote {tmp_path / 'c'}/calibration.json: mu = ")
+    assert "Traceback" not in done.stderr
+    assert (tmp_path / "c" / "calibration.json").exists()
+
+
+# ------------------------------------------------------------------ bad input
+def _one_line_error(argv, capsys) -> str:
+    assert cli.main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "Traceback" not in err[0], err
+    return err[0]
+
+
+@pytest.mark.parametrize("extra, says", [
+    (["--params", "mu,friction"], "unknown parameter 'friction'; choose from k, gamma_n"),
+    (["--bounds", "mu=0.8:0.2"], "mu=0.8:0.2 is empty or inverted"),
+    (["--bounds", "mu=0.5:0.5"], "mu=0.5:0.5 is empty or inverted"),
+    (["--bounds", "gamma_s=1e3:2e5"], "gamma_s < 1.33e+05 1/s"),
+    (["--params", "k", "--bounds", "k=1e3:1e7"], "k < 3.92e+06 kg/s^2"),
+    (["--bounds", "mu=a:b"], "LOW and HIGH must be numbers"),
+    (["--budget", "0"], "`--budget` must be >= 1, got 0"),
+    (["--window", "0.1,0.05"], "give 0 <= START < END"),
+])
+def test_bad_calibrate_input_is_one_line_and_keeps_the_trials(calibrated, drops, extra, says,
+                                                              capsys):
+    out, _ = calibrated
+    before = _fingerprint(out)
+    argv = ["calibrate", str(drops[2.0]), "--out", str(out), "--budget", "6", "--seeds", "2",
+            *TINY_CLI, *extra]
+    line = _one_line_error(argv, capsys)
+    assert says in line, line
+    assert _fingerprint(out) == before  # finished trials (and everything else) kept
+
+
+def test_a_tracked_file_without_v0_is_refused(drops, tmp_path, capsys):
+    traj = tmp_path / "nov0.csv"
+    traj.write_bytes(Path(drops[2.0]).read_bytes())
+    meta = json.loads(Path(drops[2.0]).with_suffix(".json").read_text())
+    del meta["v0_m_s"]
+    traj.with_suffix(".json").write_text(json.dumps(meta))
+    line = _one_line_error(["calibrate", str(traj), "--out", str(tmp_path / "o"), *TINY_CLI],
+                           capsys)
+    assert "v0_m_s" in line and "nov0.csv" in line
+
+
+def test_a_calibration_folder_of_other_settings_is_refused(calibrated, drops):
+    out, _ = calibrated
+    with pytest.raises(InputError, match="other settings .*seeds"):
+        K.calibrate(drops[2.0], out=out, budget=6, **{**TINY, "seeds": 3})
+
+
+def test_a_calibration_from_another_bed_is_refused(calibrated, drops, tmp_path, capsys):
+    out, _ = calibrated
+    cal = str(out / "calibration.json")
+    line = _one_line_error(["predict", cal, str(drops[1.5]), "--preset", "small", "--out",
+                            str(tmp_path / "p")], capsys)
+    assert "another bed ('tiny')" in line and "bed.n_small 252 there, 1680 here" in line
+    line = _one_line_error(["simulate", "--v0", "1", "--preset", "paper", "--params-from", cal,
+                            "--out", str(tmp_path / "r")], capsys)
+    assert line.startswith("granimpact simulate: error: --params-from") and "another bed" in line
+    assert not (tmp_path / "p").exists()
+
+
+def test_a_drop_of_another_projectile_is_said(calibrated, drops, tmp_path):
+    out, _ = calibrated
+    meta = json.loads(Path(drops[1.5]).with_suffix(".json").read_text())
+    meta["options"] = {"diameter_m": 0.0446}
+    other = tmp_path / "big.csv"
+    other.write_bytes(Path(drops[1.5]).read_bytes())
+    other.with_suffix(".json").write_text(json.dumps(meta))
+    with pytest.warns(Note, match="tracked with a 4.46 cm projectile; the calibration's is "
+                                  "1.82 cm"):
+        K.predict(out / "calibration.json", [other], out=tmp_path / "q", progress=False)
