@@ -50,6 +50,8 @@ API = {
     "validation": ("granimpact.validation", "the validators every configuration uses"),
     "errors": ("granimpact.errors", "bad input and notes"),
     "pipeline": ("granimpact.pipeline", "what chains the packages: report, demo"),
+    "calibration": ("granimpact.calibration", "contact parameters fitted to a tracked drop; "
+                    "predictions"),
     "options": ("granimpact.options", "the command line's one vocabulary of flags"),
 }
 

@@ -72,6 +72,11 @@ from granimpact.formats import (
 )
 from granimpact.validation import whole
 
+__all__ = ["DEFAULT_BOUNDS", "DEFAULT_PARAMS", "LOG_SCALED", "MARGIN_S", "PARAMETERS",
+           "WINDOW_S", "calibrate", "check_same_bed", "contact_from", "parse_bounds",
+           "parse_params", "predict", "read_calibration", "setup_of", "stable_limit",
+           "trial_loss", "uncertainty", "with_params_from"]
+
 CALIBRATION_FILE = "calibration.json"
 TRIALS_FILE = "trials.json"
 PREDICTION_FILE = "prediction.json"
