@@ -100,8 +100,16 @@ def paper(out: Path, *, budget: int, seeds: int, workers: int | None) -> None:
         _say(t0, f"  {d['name']}: v0 {d['v0_m_s']:.4f} m/s, loss {d['loss']:.4g}, "
                  f"rms dy {d['rms_y_m'] * 100:.3g} cm, rms dv {d['rms_v_m_s'] * 100:.3g} cm/s")
     _say(t0, f"  alpha (s/cm): {json.dumps(pred['alpha_s_per_cm'])}")
-    runs = out / "prediction" / "report" / "runs.csv"
-    _say(t0, f"  per-run a/(v0 g): see {runs}")
+    import pandas as pd
+
+    from granimpact import constants as C
+
+    runs = pd.read_csv(out / "prediction" / "report" / "runs.csv")
+    runs["a_v0g_s_per_cm"] = runs["a_m_s2"] / (runs["v0_m_s"] * 100 * C.G_M_S2)
+    for (source, v0), g in runs.groupby(["source", "v0_m_s"]):
+        vals = g["a_v0g_s_per_cm"].to_numpy()
+        _say(t0, f"  {source} v0 {v0:.3f} m/s: a/(v0 g) = "
+                 + ", ".join(f"{x:.5f}" for x in vals) + " s/cm")
 
 
 def identify(out: Path, *, preset: str, budget: int, seeds: int, v0: float, window,

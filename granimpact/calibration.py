@@ -407,12 +407,17 @@ def uncertainty(trials: list, params: tuple, bounds: dict, noise: float) -> dict
             centre = u0 if inside else np.array(
                 [_to_unit(k, best_trial["params"][k], bounds) for k in params])
             best, sigma, interval = {}, {}, {}
+            clipped = []
             for i, k in enumerate(params):
                 val = _from_unit(k, float(centre[i]), bounds)
                 lo = _from_unit(k, float(centre[i] - su[i]), bounds)
                 hi = _from_unit(k, float(centre[i] + su[i]), bounds)
-                best[k], sigma[k], interval[k] = val, 0.5 * (hi - lo), [lo, hi]
+                best[k], sigma[k] = val, 0.5 * (hi - lo)
+                interval[k] = [max(lo, bounds[k][0]), min(hi, bounds[k][1])]
+                if interval[k] != [lo, hi]:
+                    clipped.append(k)
             return {"method": "quadratic", "best": best, "sigma": sigma, "interval": interval,
+                    "clipped": clipped,
                     "best_from": "the quadratic's minimum" if inside else
                     "the best trial (the quadratic's minimum lies outside the bounds)",
                     "reason": "", "trials_fitted": len(use),
@@ -590,6 +595,9 @@ def calibrate(tracked, *, out, params=DEFAULT_PARAMS, bounds=None, budget: int =
     if scheduler:
         scheduler = S.check_scheduler(scheduler)
     exp = _experiment(tracked, (w0, w1))
+    d = pre.projectile.diameter_m
+    _check_projectile(d, exp, f"the bed {pre.name!r} drops a {d * 100:.3g} cm one: give the "
+                              "lab's own (--preset SETUP.json) for a calibration of this drop")
     plan = _Plan(exp=exp, preset=pre, params=names, bounds=rng,
                  seeds=tuple(range(first, first + n_seeds)), dt_s=dt,
                  duration_s=round(w1 + MARGIN_S, 9), window_s=(w0, w1))
@@ -730,7 +738,9 @@ def _finish(plan: _Plan, trials: list, out: Path, settings: dict, run_kw: dict) 
         "schema": 1, "tool": f"granimpact {__version__}", "kind": "calibration",
         "parameters": best, "fitted": list(plan.params),
         "uncertainty": {k: {"sigma": unc["sigma"][k], "interval": unc["interval"][k],
-                            "unit": UNITS[k]} for k in plan.params},
+                            "unit": UNITS[k],
+                            "interval_reaches_bound": k in unc.get("clipped", ())}
+                        for k in plan.params},
         "uncertainty_method": unc["method"], "uncertainty_reason": unc["reason"],
         "best_from": unc["best_from"], "loss_at_best": check["loss"],
         "loss_noise_at_best": check.get("loss_noise"),
@@ -983,14 +993,12 @@ def check_same_bed(cal: dict, preset, *, where: str = "") -> None:
                          "bed, or run with the calibration's (--preset).")
 
 
-def _check_projectile(cal: dict, exp: dict) -> None:
+def _check_projectile(mine: float, exp: dict, what: str) -> None:
+    """A note when the tracked drop's sidecar names another projectile diameter than ``mine``."""
     d = (exp["meta"].get("options") or {}).get("diameter_m") or exp["meta"].get("diameter_m")
-    mine = cal["setup"]["preset"]["projectile"]["diameter_m"]
     if d is not None and abs(float(d) - mine) > 0.01 * mine:
         warnings.warn(f"{exp['path']} was tracked with a {float(d) * 100:.3g} cm projectile; "
-                      f"the calibration's is {mine * 100:.3g} cm: the prediction is for the "
-                      "calibration's projectile (calibrate on a drop of this one)", Note,
-                      stacklevel=3)
+                      f"{what}", Note, stacklevel=3)
 
 
 def predict(calibration, tracked, *, out, preset=None, window_s=None,
@@ -1040,8 +1048,11 @@ def predict(calibration, tracked, *, out, preset=None, window_s=None,
     setup = cal["setup"]
     window = _window(window_s if window_s is not None else cal["loss"]["window_s"])
     exps = [_experiment(p, window) for p in tracked]
+    mine = setup["preset"]["projectile"]["diameter_m"]
     for exp in exps:
-        _check_projectile(cal, exp)
+        _check_projectile(mine, exp, f"the calibration's is {mine * 100:.3g} cm: the "
+                                     "prediction is for the calibration's projectile "
+                                     "(calibrate on a drop of this one)")
     if scheduler:
         scheduler = S.check_scheduler(scheduler)
     pre = S.preset_of(setup["preset"])
