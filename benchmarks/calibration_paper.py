@@ -13,7 +13,7 @@ Usage::
 
     python benchmarks/calibration_paper.py paper OUT [--budget 40] [--seeds 2] [--workers 2]
     python benchmarks/calibration_paper.py identify OUT [--preset tiny] [--budget 30] \
-        [--seeds 4] [--v0 2.0] [--window 0,0.03] [--duration 0.07] [--dt 5e-6]
+        [--seeds 4] [--v0 2.0] [--window 0,0.03] [--duration 0.07] [--dt 5e-6] [--points 3]
 
 Each step prints its wall time and the CPU (lscpu); a step run again reuses its finished
 trials and runs (the calibration's keys).
@@ -113,7 +113,7 @@ def paper(out: Path, *, budget: int, seeds: int, workers: int | None) -> None:
 
 
 def identify(out: Path, *, preset: str, budget: int, seeds: int, v0: float, window,
-             duration: float, dt: float, workers: int | None) -> None:
+             duration: float, dt: float, workers: int | None, points: int = 3) -> None:
     from bench_tracking import _cpu
 
     import simulate
@@ -123,7 +123,7 @@ def identify(out: Path, *, preset: str, budget: int, seeds: int, v0: float, wind
     t0 = time.perf_counter()
     _say(t0, f"CPU: {_cpu()}")
     rows = []
-    for i, point in enumerate(POINTS):
+    for i, point in enumerate(POINTS[:points]):
         run = simulate.run_drop(v0, preset=preset, duration_s=duration, dt_s=dt,
                                 seed=EXPERIMENT_SEED, snapshot_times_s=(),
                                 contact_windows_s=(), progress=False, **point)
@@ -173,13 +173,14 @@ def main(argv=None) -> None:
     ap.add_argument("--window", default="0,0.03")
     ap.add_argument("--duration", type=float, default=0.07)
     ap.add_argument("--dt", type=float, default=5e-6)
+    ap.add_argument("--points", type=int, default=len(POINTS), help="the first N of POINTS")
     a = ap.parse_args(argv)
     if a.what == "paper":
         paper(a.out, budget=a.budget or 40, seeds=a.seeds or 2, workers=a.workers)
     else:
         identify(a.out, preset=a.preset, budget=a.budget or 30, seeds=a.seeds or 4, v0=a.v0,
                  window=tuple(float(x) for x in a.window.split(",")), duration=a.duration,
-                 dt=a.dt, workers=a.workers)
+                 dt=a.dt, workers=a.workers, points=a.points)
 
 
 if __name__ == "__main__":

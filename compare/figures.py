@@ -78,13 +78,16 @@ class Figure:
         return self.paths[0] if self.paths else None
 
 
-def _new(width_in: float, height_in: float) -> MplFigure:
+def new_figure(width_in: float, height_in: float) -> MplFigure:
+    """A constrained-layout figure on its own Agg canvas (no pyplot), at most
+    :data:`MAX_WIDTH_IN` wide."""
     fig = MplFigure(figsize=(min(width_in, MAX_WIDTH_IN), height_in), layout="constrained")
     FigureCanvasAgg(fig)
     return fig
 
 
-def _save(fig: MplFigure, folder: Path, name: str, caption: str) -> Figure:
+def save_figure(fig: MplFigure, folder: Path, name: str) -> tuple:
+    """Write ``fig`` as ``FOLDER/NAME.png`` and ``.svg``, each atomically; the two paths."""
     folder.mkdir(parents=True, exist_ok=True)
     paths = []
     for ext in ("png", "svg"):
@@ -92,7 +95,14 @@ def _save(fig: MplFigure, folder: Path, name: str, caption: str) -> Figure:
         with atomic_path(p) as tmp:
             fig.savefig(tmp, format=ext)
         paths.append(p)
-    return Figure(name, True, tuple(paths), caption, figure=fig)
+    return tuple(paths)
+
+
+_new = new_figure
+
+
+def _save(fig: MplFigure, folder: Path, name: str, caption: str) -> Figure:
+    return Figure(name, True, save_figure(fig, folder, name), caption, figure=fig)
 
 
 def _thin(*arrays, n=3000):

@@ -73,7 +73,8 @@ from granimpact.formats import (
 from granimpact.validation import whole
 
 __all__ = ["DEFAULT_BOUNDS", "DEFAULT_PARAMS", "LOG_SCALED", "MARGIN_S", "PARAMETERS",
-           "WINDOW_S", "calibrate", "check_same_bed", "contact_from", "parse_bounds",
+           "WINDOW_S", "calibrate", "check_same_bed", "contact_from", "draw_calibration",
+           "parse_bounds",
            "parse_params", "predict", "read_calibration", "setup_of", "stable_limit",
            "trial_loss", "uncertainty", "with_params_from"]
 
@@ -763,7 +764,7 @@ def _finish(plan: _Plan, trials: list, out: Path, settings: dict, run_kw: dict) 
                   "simulation_code": settings["simulation_code"]},
         "trials": trials,
     }
-    figs = _draw_calibration(plan, result, out)
+    figs = [p for _, paths in _draw_calibration(plan, result, out).values() for p in paths]
     result["files"] = [CALIBRATION_FILE, TRIALS_FILE, "index.html", *figs]
     write_json(out / CALIBRATION_FILE, result)
     _write_page(out, result, figs)
@@ -771,24 +772,10 @@ def _finish(plan: _Plan, trials: list, out: Path, settings: dict, run_kw: dict) 
 
 
 # ------------------------------------------------------------------ figures and the page
-def _new_figure(w, h):
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(w, h), layout="constrained")
-    FigureCanvasAgg(fig)
-    return fig
-
-
 def _save_figure(fig, folder: Path, name: str) -> list:
-    folder.mkdir(parents=True, exist_ok=True)
-    paths = []
-    for ext in ("png", "svg"):
-        p = folder / f"{name}.{ext}"
-        with atomic_path(p) as tmp:
-            fig.savefig(tmp, format=ext)
-        paths.append(f"{folder.name}/{p.name}")
-    return paths
+    from compare.figures import save_figure
+
+    return [f"{folder.name}/{p.name}" for p in save_figure(fig, folder, name)]
 
 
 def _overlay_axes(ax_y, ax_v, exp, res, label):
@@ -807,27 +794,49 @@ def _overlay_axes(ax_y, ax_v, exp, res, label):
     ax_y.legend(loc="best")
 
 
-def _draw_calibration(plan: _Plan, result: dict, out: Path) -> list:
+def _draw_calibration(plan: _Plan, result: dict, out: Path) -> dict:
+    """Draw and write the overlay and the loss landscape: {name: (Figure, paths)}."""
     import matplotlib
 
-    from compare.figures import STYLE
+    from compare.figures import STYLE, new_figure
 
     check = result["trials"][-1]
     res = trial_loss(plan.exp, _folders(out, plan.configs(check["params"])))
-    files = []
     with matplotlib.rc_context(STYLE):
-        fig = _new_figure(7.5, 3.0)
+        fig = new_figure(7.5, 3.0)
         ax_y, ax_v = fig.subplots(1, 2)
         _overlay_axes(ax_y, ax_v, plan.exp, res,
                       f"calibrated ({len(plan.seeds)} seeds, mean thick)")
         fig.suptitle(f"v0 = {plan.exp['v0'] * 100:.1f} cm/s, loss {check['loss']:.3g}")
-        files += _save_figure(fig, out / "figures", "calibration_overlay")
-        files += _save_figure(_landscape(plan, result), out / "figures", "loss_landscape")
-    return files
+        land = _landscape(plan, result)
+        return {name: (f, _save_figure(f, out / "figures", name))
+                for name, f in (("calibration_overlay", fig), ("loss_landscape", land))}
+
+
+def draw_calibration(folder) -> dict:
+    """Draw a finished calibration's figures again from its folder (no run is made).
+
+    Returns
+    -------
+    dict
+        ``{"calibration_overlay": Figure, "loss_landscape": Figure}``, the
+        :class:`matplotlib.figure.Figure` objects, also written to ``FOLDER/figures/``.
+    """
+    out = Path(folder)
+    cal = read_calibration(out)
+    st = cal["setup"]
+    plan = _Plan(exp=_experiment(cal["experiment"]["path"], tuple(cal["loss"]["window_s"])),
+                 preset=S.preset_of(st["preset"]), params=tuple(cal["fitted"]),
+                 bounds={k: tuple(v) for k, v in st["bounds"].items()},
+                 seeds=tuple(st["seeds"]), dt_s=st["dt_s"], duration_s=st["duration_s"],
+                 window_s=tuple(cal["loss"]["window_s"]))
+    return {k: f for k, (f, _) in _draw_calibration(plan, cal, out).items()}
 
 
 def _landscape(plan: _Plan, result: dict):
     """The trials' losses over the fitted parameters, the best point with its interval."""
+    from compare.figures import new_figure
+
     params, trials = plan.params, [t for t in result["trials"]
                                    if t["kind"] == "search" and t.get("loss") is not None]
     L = np.array([t["loss"] for t in trials])
@@ -840,7 +849,7 @@ def _landscape(plan: _Plan, result: dict):
     pairs = [(i, j) for i in range(len(params)) for j in range(i + 1, len(params))]
     if not pairs:
         k = params[0]
-        fig = _new_figure(4.5, 3.2)
+        fig = new_figure(4.5, 3.2)
         ax = fig.subplots()
         x = np.array([t["params"][k] for t in trials])
         ax.plot(x, L, "o", ms=4, color="C0", label="trials")
@@ -851,7 +860,7 @@ def _landscape(plan: _Plan, result: dict):
         ax.legend()
         return fig
     n = len(pairs)
-    fig = _new_figure(min(3.6 * n + 0.8, 8.0), 3.3)
+    fig = new_figure(min(3.6 * n + 0.8, 8.0), 3.3)
     axes = np.atleast_1d(fig.subplots(1, n))
     for ax, (i, j) in zip(axes, pairs):
         ki, kj = params[i], params[j]
@@ -1110,10 +1119,10 @@ def predict(calibration, tracked, *, out, preset=None, window_s=None,
 def _draw_prediction(drops: list, out: Path) -> list:
     import matplotlib
 
-    from compare.figures import STYLE
+    from compare.figures import STYLE, new_figure
 
     with matplotlib.rc_context(STYLE):
-        fig = _new_figure(7.5, 2.6 * len(drops) + 0.4)
+        fig = new_figure(7.5, 2.6 * len(drops) + 0.4)
         axes = np.atleast_2d(fig.subplots(len(drops), 2))
         for (ax_y, ax_v), d in zip(axes, drops):
             _overlay_axes(ax_y, ax_v, d["_exp"], d["_res"],

@@ -98,6 +98,19 @@ def test_a_tiny_calibration_writes_its_files_and_every_trial(calibrated):
     assert 'alt=\'loss_landscape\'' in (out / "index.html").read_text()
 
 
+def test_the_figures_are_drawn_again_without_overlaps(calibrated):
+    from compare.figures import layout_overlaps
+
+    out, _ = calibrated
+    started = _started(out)
+    figs = K.draw_calibration(out)
+    assert set(figs) == {"calibration_overlay", "loss_landscape"}
+    for name, fig in figs.items():
+        assert layout_overlaps(fig) == [], name
+        assert len(fig.axes) >= 2  # two panels, or a panel and its colour bar
+    assert _started(out) == started
+
+
 def test_each_run_records_the_contact_values_it_used(calibrated):
     out, r = calibrated
     trial = r["trials"][3]
