@@ -577,8 +577,14 @@ def calibrate(tracked, *, out, params=DEFAULT_PARAMS, bounds=None, budget: int =
 
     Examples
     --------
-    >>> parse_params("gamma_s,mu"), DEFAULT_BOUNDS["mu"]
-    (('gamma_s_per_s', 'mu'), (0.1, 1.0))
+    Bounds are checked against the stable time step before anything is read or run:
+
+    >>> calibrate("drop.csv", out="cal", bounds="gamma_s=1e3:2e5")  # quick: dt = 5 us
+    Traceback (most recent call last):
+    ...
+    granimpact.errors.InputError: `--bounds` gamma_s: 200000 1/s is beyond the stable time \
+step: at dt = 5e-06 s the lightest contact (4.9e-05 kg grains) is stable only for gamma_s \
+< 1.33e+05 1/s; lower the bound or pass a smaller --dt.
     """
     prof = S.get_profile(profile)
     names = parse_params(params)
