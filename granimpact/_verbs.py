@@ -92,7 +92,7 @@ def _simulate(args) -> int:
     import simulate
     from granimpact import calibration
 
-    run = simulate.run_drop(**calibration.with_params_from(keywords(args), preset="paper"))
+    run = simulate.run_drop(**calibration.with_params_from(keywords(args)))
     m = run.meta
     return _done(args, f"wrote {run.path}/: {m['steps']:,} steps in {m['wall_s']:.1f} s, "
                        f"{len(run.snapshots)} snapshot(s); v0 = {m['v0_m_s']:g} m/s",
@@ -298,9 +298,7 @@ def _sweep_line(m: dict, out) -> str:
 def _sweep(args) -> int:
     from granimpact import calibration, sweep
 
-    kw = keywords(args)
-    m = sweep.sweep(**calibration.with_params_from(
-        kw, preset=sweep.get_profile(kw.get("profile", "quick")).preset))
+    m = sweep.sweep(**calibration.with_params_from(keywords(args)))
     _done(args, _sweep_line(m, args.out), {"out": args.out, **m["counts"],
                                           "runs": [{k: e[k] for k in ("key", "v0_m_s", "seed",
                                                                         "state", "wall_s")}

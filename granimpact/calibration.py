@@ -456,7 +456,7 @@ class _Plan:
 
     def configs(self, values: dict) -> list:
         with warnings.catch_warnings():
-            warnings.simplefilter("ignore")  # the contact-time note, once per run otherwise
+            warnings.simplefilter("ignore")  # said once by calibrate, not once per run
             return [S.run_config(self.exp["v0"], s, preset=self.preset,
                                  duration_s=self.duration_s, dt_s=self.dt_s,
                                  snapshot_times_s=(), contact_windows_s=(), **values)
@@ -470,7 +470,7 @@ def _folders(out: Path, configs) -> list:
             for c in configs]
 
 
-def _run_trials(plan: _Plan, trials: list, out: Path, run_kw: dict) -> None:
+def _run_trials(plan: _Plan, trials: list, out: Path, run_kw: _Connection) -> None:
     """Run the trials' configurations in one sweep and put each trial's loss in it."""
     configs = [c for t in trials for c in plan.configs(t["params"])]
     m = run_kw.execute(configs, out, {"calibration": str(out)})
@@ -512,7 +512,7 @@ def _study(plan: _Plan, done: list, sampler_seed: int):
 
 
 def _settings(plan: _Plan, tracked, profile: str) -> dict:
-    return {"tracked": str(tracked), "tracked_sha256": _file_hash(tracked),
+    return {"tracked_sha256": _file_hash(tracked),
             "v0_m_s": plan.exp["v0"], "params": list(plan.params),
             "bounds": {k: list(v) for k, v in plan.bounds.items()},
             "seeds": list(plan.seeds), "profile": profile, "dt_s": plan.dt_s,
@@ -608,7 +608,10 @@ step: at dt = 5e-06 s the lightest contact (4.9e-05 kg grains) is stable only fo
     plan = _Plan(exp=exp, preset=pre, params=names, bounds=rng,
                  seeds=tuple(range(first, first + n_seeds)), dt_s=dt,
                  duration_s=round(w1 + MARGIN_S, 9), window_s=(w0, w1))
-    plan.configs({k: rng[k][0] for k in names})  # every run's configuration is valid
+    # every run's configuration is valid; a warning (a contact resolved by fewer than 20
+    # steps) is said once, for the stiffest trial the bounds allow
+    S.run_config(exp["v0"], first, preset=pre, duration_s=plan.duration_s, dt_s=dt,
+                 snapshot_times_s=(), contact_windows_s=(), **{k: rng[k][1] for k in names})
     out = check_out_dir(out)
     settings = _settings(plan, tracked, profile)
     trials = _load_trials(out, settings)
@@ -723,7 +726,8 @@ def _save_trials(out: Path, settings: dict, trials: list) -> None:
     write_json(out / TRIALS_FILE, {"settings": settings, "trials": trials})
 
 
-def _finish(plan: _Plan, trials: list, out: Path, settings: dict, run_kw: dict) -> dict:
+def _finish(plan: _Plan, trials: list, out: Path, settings: dict,
+            run_kw: _Connection) -> dict:
     """The check trial at the best point, calibration.json, the figures and the page."""
     noises = [t["loss_noise"] for t in trials if t.get("loss_noise") is not None]
     noise = float(np.median(noises)) if noises else None
@@ -975,16 +979,19 @@ def contact_from(params_from=None) -> dict:
             if k in cal["parameters"]}
 
 
-def with_params_from(keywords: dict, *, preset) -> dict:
+def with_params_from(keywords: dict) -> dict:
     """``keywords`` of a run or sweep with ``params_from`` replaced by the calibration's four
-    contact parameters (a parameter given in ``keywords`` wins); refused when the
-    calibration was made for another bed than ``preset`` (the run's)."""
+    contact parameters (a parameter given in ``keywords`` wins) and, when ``keywords``
+    names no preset, the calibration's bed and projectile; refused when the preset it
+    names is another bed than the calibration's."""
     kw = dict(keywords)
     path = kw.pop("params_from", None)
     if path is None:
         return kw
     cal = read_calibration(path)
-    check_same_bed(cal, kw.get("preset", preset), where=f"--params-from {path}: ")
+    if kw.get("preset") is None:
+        kw["preset"] = S.preset_of(cal["setup"]["preset"])
+    check_same_bed(cal, kw["preset"], where=f"--params-from {path}: ")
     for k, v in contact_from(path).items():
         if kw.get(k) is None:
             kw[k] = v

@@ -290,8 +290,9 @@ VOCABULARY: dict[str, Option] = _opts(
     Option("--window", "window_s", "the loss's window, START,END in s after impact", _pair,
            metavar="START,END"),
     Option("--params-from", "params_from", "take k, gamma_n, gamma_s and mu from a "
-           "calibration.json (granimpact calibrate); a contact flag given beside it wins; "
-           "refused for another bed (default: none)", str, metavar="CALIBRATION.json"),
+           "calibration.json (granimpact calibrate), and its bed unless --preset is given; "
+           "a contact flag given beside it wins; refused with a --preset of another bed "
+           "(default: none)", str, metavar="CALIBRATION.json"),
 )
 
 

@@ -228,6 +228,12 @@ def test_params_from_round_trips_through_simulate_and_sweep(calibrated, tmp_path
                      "--params-from", cal, "--out", str(tmp_path / "s")]) == 0
     cfg = read_sweep(tmp_path / "s")["runs"][0]["config"]
     assert cfg["mu"] == pytest.approx(r["parameters"]["mu"])
+    # without --preset, the calibration's bed
+    assert cli.main(["simulate", *[a for a in run_args if a not in ("--preset", "tiny")],
+                     "--params-from", cal, "--out", str(tmp_path / "c")]) == 0
+    meta = read_run(tmp_path / "c").meta
+    assert meta["config"]["preset"] == "tiny" and meta["config"]["model"]["mu"] == \
+        pytest.approx(r["parameters"]["mu"])
 
 
 # ------------------------------------------------------------------ the command line
