@@ -314,6 +314,8 @@ def test_a_drop_of_another_projectile_is_said(calibrated, drops, tmp_path):
     other = tmp_path / "big.csv"
     other.write_bytes(Path(drops[1.5]).read_bytes())
     other.with_suffix(".json").write_text(json.dumps(meta))
+    # said before anything runs: a scheduler where nothing listens stops it right after
     with pytest.warns(Note, match="tracked with a 4.46 cm projectile; the calibration's is "
-                                  "1.82 cm"):
-        K.predict(out / "calibration.json", [other], out=tmp_path / "q", progress=False)
+                                  "1.82 cm"), pytest.raises(InputError, match="no Dask"):
+        K.predict(out / "calibration.json", [other], out=tmp_path / "q", progress=False,
+                  scheduler="tcp://127.0.0.1:9")
