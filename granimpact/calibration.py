@@ -586,6 +586,7 @@ def calibrate(tracked, *, out, params=DEFAULT_PARAMS, bounds=None, budget: int =
 step: at dt = 5e-06 s the lightest contact (4.9e-05 kg grains) is stable only for gamma_s \
 < 1.33e+05 1/s; lower the bound or pass a smaller --dt.
     """
+    check_out_dir(out)  # before reading anything
     prof = S.get_profile(profile)
     names = parse_params(params)
     rng = parse_bounds(bounds, names)
@@ -1057,6 +1058,7 @@ def predict(calibration, tracked, *, out, preset=None, window_s=None,
         ``rms_y_m``, ``rms_v_m_s``; ``alpha_s_per_cm`` of experiment and
         prediction; ``parameters``.
     """
+    check_out_dir(out)  # before reading anything
     import pandas as pd
 
     import compare

@@ -36,6 +36,8 @@ CASES = {
               "folder"),
     "reproduce": (["reproduce", "some-sweep"], "folder"),
     "demo": (["demo"], "folder"),
+    "calibrate": (["calibrate", "x.csv", "--preset", "tiny"], "folder"),
+    "predict": (["predict", "calibration.json", "x.csv"], "folder"),
 }
 
 
