@@ -189,7 +189,8 @@ class _Tracker:
                                  polarity=self.sign)
                 if blob is not None:
                     s2 = find_surface(frame, exclude_x=(blob.x - blob.radius - 3,
-                                                        blob.x + blob.radius + 3))
+                                                        blob.x + blob.radius + 3),
+                                      below_y=blob.y + blob.radius + 4)
                     s = s2 if s2.ok else s
             if not s.ok:
                 roi = f" inside --roi {','.join(map(str, self.opts.roi))}" if self.opts.roi else ""

@@ -79,7 +79,7 @@ class Surface:
                 f"{self.roughness_px:.1f} px, {100 * self.confidence:.0f}% of the columns")
 
 
-def find_surface(frame, *, exclude_x=None, top_rows=None):
+def find_surface(frame, *, exclude_x=None, below_y=None, top_rows=None):
     """Find the bed's initial surface in a frame (backdrop above, grains below).
 
     Brightness does not enter: the bed is told from the backdrop by its
@@ -93,6 +93,10 @@ def find_surface(frame, *, exclude_x=None, top_rows=None):
         A frame from before the impact.
     exclude_x : (float, float), optional
         Columns ``x0 <= x <= x1`` to leave out (where the projectile is).
+    below_y : float, optional
+        With ``exclude_x``: the rows below this one still show the bed in those
+        columns (the projectile is above it), and their tops are found there, on
+        a backdrop level carried over from the columns on either side.
     top_rows : int, optional
         Rows at the top of the frame that show only the backdrop (default: the
         top 5%, at least 3).
@@ -119,9 +123,12 @@ def find_surface(frame, *, exclude_x=None, top_rows=None):
        backdrop's grey still counts).
     3. In each column the top is where the profile crosses half-way between
        the backdrop and the first grain it meets (whatever that grain's tone),
-       interpolated between rows. Tops far above the median (the projectile,
-       ejecta) are dropped; a straight line fitted to the rest gives the tilt,
-       their mean the surface row.
+       interpolated between rows (:func:`_column_tops`: the first grain's own
+       level, not a stronger one beneath it; a dip between two grains that
+       nearly touch passed over; with noise, the frame smoothed along the
+       columns only, so that no gap between grains is filled). Tops far above
+       the median (the projectile, ejecta) are dropped; a straight line fitted
+       to the rest gives the tilt, their mean the surface row.
     """
     h, w = frame.shape
     if top_rows is None:
@@ -164,6 +171,8 @@ def find_surface(frame, *, exclude_x=None, top_rows=None):
     back = np.median(sm[b0:b1], axis=0).astype(np.float32)
     back = cv2.medianBlur(back.reshape(1, -1), 5).ravel()
     back = _running_median(back, 15)
+    if not keep_cols.all():  # the projectile's columns: the backdrop beside them
+        back[~keep_cols] = np.interp(cols[~keep_cols], cols[keep_cols], back[keep_cols])
     d = np.abs(sm - back[None, :])
     band = d[b0:b1, keep_cols]
     noise = 1.4826 * float(np.median(np.abs(band - np.median(band))))
@@ -171,33 +180,31 @@ def find_surface(frame, *, exclude_x=None, top_rows=None):
     below = d[y_c:min(h, y_c + max(10, int(0.1 * h))), keep_cols]
     thresh = max(6.0 * noise, 4.0, 0.1 * float(np.percentile(below, 90)))
     # decide on the smoothed image where it is noisy; locate the edge on the frame itself
-    # (or, with noise, a lightly smoothed one): a blur moves a grain's half level
+    # or, with noise, one smoothed along the columns only: smoothed across them, the
+    # sides of two grains that nearly touch fill the narrow gap between them
     if thresh < 8.0 * noise or raw_noise > 1.0:
+        sd = cv2.GaussianBlur(frame, (1, 5), 0.0, sigmaY=0.7) - back[None, :]
         d = np.abs(cv2.GaussianBlur(frame, (0, 0), 0.7) - back[None, :])
     else:
-        d = np.abs(frame - back[None, :])
+        sd = frame - back[None, :]
+        d = np.abs(sd)
     start = max(b0, y_c - 25)
     hit = d[start:] > thresh
+    searched = keep_cols.copy()
+    if below_y is not None and not keep_cols.all():
+        low = int(math.ceil(below_y))
+        hit[:max(low - start, 0), ~keep_cols] = False
+        searched[:] = True
     any_col = hit.any(axis=0)
     first = np.argmax(hit, axis=0) + start
-    use = np.flatnonzero(any_col & keep_cols & (first > start) & (first < h - 3))
+    floor = np.where(keep_cols, start, start if below_y is None else max(start, low))
+    use = np.flatnonzero(any_col & searched & (first > floor) & (first < h - 3))
     if len(use) < 0.3 * w:
         return fail("too few image columns show the bed's top; pass --surface-y-px",
                     texture_ratio=ratio, noise=raw_noise, threshold=thresh)
-    fr = first[use]
-    lev = np.max(np.stack([d[np.minimum(fr + i, h - 1), use] for i in range(5)]), axis=0)
-    half = 0.5 * lev
-    # the first row at or below the detection that reaches the half level (a noise
-    # spike that crossed the threshold above the edge does not decide)
-    reach = np.stack([d[np.minimum(fr + i, h - 1), use] > half for i in range(5)])
-    row = fr + np.argmax(reach, axis=0)
-    for _ in range(3):  # step up while the pixel above is still beyond the half level
-        up = (row > start) & (d[row - 1, use] > half)
-        row = np.where(up, row - 1, row)
-    d1 = d[row, use]
-    d0 = d[row - 1, use]
-    frac = np.clip((half - d0) / np.maximum(d1 - d0, 1e-6), 0.0, 1.0)
-    tops = row - 1 + frac
+    band = sd[b0:b1, keep_cols]
+    sd_noise = 1.4826 * float(np.median(np.abs(band - np.median(band))))
+    tops = _column_tops(sd, d, first[use], use, start, thresh, noise=sd_noise)
     xs = use.astype(float)
     med = float(np.median(tops))
     mad = 1.4826 * float(np.median(np.abs(tops - med)))
@@ -210,6 +217,116 @@ def find_surface(frame, *, exclude_x=None, top_rows=None):
                    x_mean_px=float(xs.mean()), confidence=float(len(tops)) / w,
                    texture_ratio=ratio, background=float(np.median(back)),
                    noise=raw_noise, threshold=thresh)
+
+
+def _column_tops(sd, d, first, cols, start, thresh, *, noise=0.0, depth=5, passes=2):
+    """Sub-pixel row of the first grain's top in each column.
+
+    Parameters
+    ----------
+    sd : ndarray, shape (H, W)
+        Signed difference of the frame from each column's backdrop level, grey
+        levels, where the edge is located.
+    d : ndarray, shape (H, W)
+        Its magnitude (or that of a smoother image, with noise), where grains
+        are detected.
+    first : ndarray of int
+        Row of each column where ``d`` first exceeds ``thresh``.
+    cols : ndarray of int
+        The columns (increasing).
+    start : int
+        Highest row searched.
+    thresh : float
+        Difference that counts as grain.
+    noise : float
+        Noise standard deviation of ``sd`` on the backdrop, grey levels.
+    depth : int
+        Rows from a detection searched for the grain's level.
+    passes : int
+        Times a column's detection may be moved below a partial crossing.
+
+    Returns
+    -------
+    ndarray
+        The top in each column, px (pixel centres at whole rows).
+
+    Notes
+    -----
+    The top is where the column's profile (the difference signed in the sense of
+    the first grain's tone, so that the backdrop's noise does not add up as a
+    bias) crosses half of the first grain's level, interpolated between rows:
+    the row where the column's centre line meets the grain's edge, for an
+    anti-aliased edge of any slope.
+
+    The first grain's level is the largest difference within ``depth`` rows
+    of the detection, unless the profile stops rising (the next row less than
+    15% higher, beyond the noise) below 70% of it, at a level where 15% is
+    more than four noise deviations: then the largest belongs to a grain of
+    stronger contrast beneath a small one, whose top would be missed.
+
+    A column may pass, above its first grain, between two grains that nearly
+    touch (or by the rim of one): its pixels are partly covered by both, and the
+    difference rises to a fraction of a grain's level and falls back to the
+    backdrop's. Taken as a grain of that lower level, such a dip would put the
+    column's top several pixels high, at a place its centre line never meets a
+    grain. A dip whose peak is less than half of the level of the grains in the
+    columns on both sides of it, and after which the profile falls below half
+    of that peak, is therefore passed over: the search goes on below it.
+    """
+    h = sd.shape[0]
+    mag = np.abs(sd)
+    first = first.copy()
+    idx = np.arange(len(cols))
+    steps = np.arange(depth)[:, None]
+    for it in range(passes + 1):
+        prof = mag[np.minimum(first[None, :] + steps, h - 1), cols]
+        # the first grain's level: the largest in the rows searched, unless the
+        # profile stops rising (by 15%, beyond the noise) well below it first: a
+        # small grain of weaker contrast above another
+        top_k = np.argmax(prof, axis=0)
+        flat = prof[1:] < 1.15 * prof[:-1] + 2.0 * noise
+        k = np.where(flat.any(axis=0), np.argmax(flat, axis=0), top_k)
+        k = np.where(prof[np.minimum(k + 1, depth - 1), idx] > prof[k, idx], k + 1, k)
+        k = np.minimum(k, depth - 1)
+        k = np.where((prof[k, idx] < 0.7 * prof[top_k, idx])
+                     & (0.15 * prof[k, idx] > 4.0 * noise), k, top_k)
+        lev = prof[k, idx]
+        if it == passes:
+            break
+        p = first + k
+        # the grains' level in the columns on either side (the column's own where a
+        # neighbour is not in ``cols``)
+        left, right = lev.copy(), lev.copy()
+        for sh in (1, 2):
+            lc = np.roll(cols, sh) == cols - sh
+            rc = np.roll(cols, -sh) == cols + sh
+            left = np.where(lc, np.maximum(left, np.roll(lev, sh)), left)
+            right = np.where(rc, np.maximum(right, np.roll(lev, -sh)), right)
+        after = mag[np.minimum(p[None, :] + 1 + steps, h - 1), cols]
+        falls = after < 0.5 * lev
+        dip = (lev < 0.5 * np.minimum(left, right)) & falls.any(axis=0)
+        if not dip.any():
+            break
+        j = np.flatnonzero(dip)
+        q = p[j] + 1 + np.argmax(falls[:, j], axis=0)
+        rr = np.arange(h)[:, None]
+        hit = (d[:, cols[j]] > thresh) & (rr >= q[None, :])
+        again = hit.any(axis=0) & (q < h - 3)
+        first[j[again]] = np.argmax(hit[:, again], axis=0)
+    half = 0.5 * lev
+    # the profile signed in the sense of the first grain's tone
+    sv = sd[:, cols] * np.sign(sd[np.minimum(first + k, h - 1), cols])[None, :]
+    # the first row at or below the detection that reaches the half level (a noise
+    # spike that crossed the threshold above the edge does not decide)
+    reach = np.stack([sv[np.minimum(first + i, h - 1), idx] > half for i in range(depth)])
+    row = first + np.argmax(reach, axis=0)
+    for _ in range(3):  # step up while the pixel above is still beyond the half level
+        up = (row > start) & (sv[row - 1, idx] > half)
+        row = np.where(up, row - 1, row)
+    d1 = sv[row, idx]
+    d0 = sv[row - 1, idx]
+    frac = np.clip((half - d0) / np.maximum(d1 - d0, 1e-6), 0.0, 1.0)
+    return row - 1 + frac
 
 
 def _running_median(v, k):
