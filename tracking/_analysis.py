@@ -18,7 +18,9 @@ checks that decide whether the trajectory may be written:
   found are counted);
 - the centre is precise among the grains: its scatter about a local
   parabola after impact is below 0.08 px (else a warning; a bias that does not
-  scatter is not seen by this check).
+  scatter is not seen by this check), and the disk's area radius there is
+  within 0.05 px of the free fall's (else a warning: coverage gained or lost on
+  one side of the edge, a steady bias of the centre of up to twice as much).
 
 Flagged frames keep their pixel position but get no depth. When more than
 5% of the frames from the first detection on are flagged, or g fails, the
@@ -57,6 +59,11 @@ small one of the simulator's tiny preset)."""
 
 MAX_SCATTER = 0.08
 """Largest frame-to-frame scatter of the centre after impact, px, that passes unflagged."""
+
+MAX_AREA_SHIFT = 0.05
+"""Largest change of the disk's area radius after impact from the free fall's, px, that passes
+unflagged: coverage gained (or lost) on one side of the edge moves the centre by up to twice
+the radius's change, so this keeps such a bias below 0.1 px."""
 
 
 
@@ -219,13 +226,24 @@ def analyse(tracker, source, opts, fps, fps_source, name, warn):
     checks["precision"] = {"passed": not scatter > MAX_SCATTER, "value_px": scatter,
                            "limit": f"scatter about a smooth path after impact below "
                                     f"{MAX_SCATTER} px"}
+    among = np.isin(flags, ("ok", "low_contrast")) & (frames > k0 + 2) & np.isfinite(radii)
+    shift = float(np.median(radii[among]) - radius) if among.sum() >= 5 else float("nan")
+    checks["area"] = {"passed": not abs(shift) > MAX_AREA_SHIFT, "value_px": shift,
+                      "limit": f"area radius after impact within {MAX_AREA_SHIFT} px of the "
+                               "free fall's"}
     meta["checks"] = checks
+    meta["area_radius_shift_px"] = shift
     meta["flagged_frames"] = n_flagged
     meta["trusted"] = n_flagged <= MAX_FLAGGED * n_span and checks["free_fall_rms"]["passed"]
     meta["centre_scatter_px"] = scatter
     if not checks["precision"]["passed"]:
         warn.append(f"{name}: among the grains the centre scatters by {scatter:.2f} px about a "
                     "smooth path (frame to frame); expect errors of that size or more there")
+    if not checks["area"]["passed"]:
+        warn.append(f"{name}: among the grains the disk's area radius is {abs(shift):.2f} px "
+                    f"{'larger' if shift > 0 else 'smaller'} than in the free fall: part of "
+                    "what surrounds it is read as the disk's edge (or the reverse) on some "
+                    f"side, which can move the centre by up to {2 * abs(shift):.2f} px there")
     if not meta["trusted"]:
         what = "; ".join(f"{k}: {_said(k, c)}" for k, c in checks.items() if not c["passed"])
         return pos, meta, None, (
@@ -272,8 +290,8 @@ _LOCATED = ("ok", "edge", "low_contrast")
 
 
 def _said(key, check):
-    if key == "free_fall_rms":
-        return f"{check['value_px']:.2f} px"
+    if "value_px" in check:
+        return f"{check['value_px']:+.2f} px" if key == "area" else f"{check['value_px']:.2f} px"
     n = check.get("frames", check.get("frames_not_found"))
     return f"{n} frame(s)"
 
