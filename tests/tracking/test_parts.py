@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from granimpact.drawing import draw_disk as _draw_projectile
+from granimpact.drawing import draw_disks
 from tracking import (
     find_surface,
     fit_free_fall,
@@ -12,6 +13,7 @@ from tracking import (
     savgol_derivatives,
     scale_from_radii,
 )
+from tracking.artificial import true_surface_px
 
 
 def _disk_image(x, y, r, *, shape=(90, 100), inside=40.0, outside=200.0):
@@ -58,6 +60,68 @@ def test_surface_of_rendered_bed():
     s = find_surface(frames[0].astype(np.float32))
     assert s.ok
     assert s.y_px == pytest.approx(truth.attrs["surface_y_px"], abs=1.0)
+
+
+def _two_row_bed(max_gap_px, *, shape=(160, 600), r=6.0, back=200.0, small=40.0, noise=0.0,
+                 seed=5):
+    """Two rows of grains; in the top row neighbours stand 0 to ``max_gap_px`` apart."""
+    rng = np.random.default_rng(seed)
+    h, w = shape
+    img = np.full(shape, back, np.float32)
+    xs = [-r]
+    while xs[-1] < w + r:
+        xs.append(xs[-1] + 2 * r + rng.uniform(0, max_gap_px))
+    top = [(x, 80.0 + r) for x in xs]
+    low = [(x + r, 80.0 + 2.7 * r) for x in xs]
+    centres = np.array(top + low)
+    radii = np.full(len(centres), r)
+    draw_disks(img, centres, radii, np.full(len(centres), small))
+    img[int(80 + 3.5 * r):] = small
+    if noise:
+        img += rng.normal(0, noise, img.shape).astype(np.float32)
+    return img, true_surface_px(centres, radii, w)
+
+
+@pytest.mark.parametrize("max_gap_px", [1.0, 1.5])
+@pytest.mark.parametrize("noise", [0.0, 3.0])
+def test_surface_top_between_grains_that_nearly_touch(max_gap_px, noise):
+    """A column through a gap narrower than a pixel meets the grain below, not the sides.
+
+    Its pixels are partly covered by the two grains beside it; taken as a grain of that
+    lower level, the gap would put the column's top several pixels high (the surface
+    0.2-0.45 px high on average here). Smoothing across the columns fills the gaps too.
+    """
+    img, truth = _two_row_bed(max_gap_px, noise=noise)
+    s = find_surface(img)
+    assert s.ok
+    assert s.y_px == pytest.approx(truth, abs=0.15)
+
+
+def test_surface_top_of_a_small_weak_grain_above_a_strong_one():
+    """The first grain's own level decides its top, not a stronger grain's beneath it."""
+    h, w = 120, 200
+    img = np.full((h, w), 50.0, np.float32)
+    img[70:] = 140.0  # a bed of strong contrast (90 levels)
+    centres = np.array([(x, 68.6) for x in np.arange(3.0, w, 9.0)])
+    radii = np.full(len(centres), 1.6)  # 3 px grains of weak contrast (20 levels) on top
+    draw_disks(img, centres, radii, np.full(len(centres), 70.0))
+    cols = np.arange(w, dtype=float)
+    dx = np.abs(cols[:, None] - centres[None, :, 0]).min(axis=1)
+    on = dx <= 1.6
+    tops = np.where(on, 68.6 - np.sqrt(np.maximum(1.6**2 - dx**2, 0)), 69.5)
+    s = find_surface(img)
+    assert s.y_px == pytest.approx(tops.mean(), abs=0.15)
+
+
+def test_surface_under_the_projectile_is_searched_below_it():
+    """The projectile's columns count, below it, with the backdrop carried over to them."""
+    img, truth = _two_row_bed(1.5)
+    _draw_projectile(img, 300.0, 40.0, 25.0, 120.0)
+    s = find_surface(img, exclude_x=(272.0, 328.0), below_y=69.0)
+    assert s.n_columns > 0.95 * img.shape[1]
+    assert s.y_px == pytest.approx(truth, abs=0.15)
+    s_out = find_surface(img, exclude_x=(272.0, 328.0))
+    assert s_out.n_columns < 0.95 * img.shape[1]
 
 
 def test_surface_missing_is_a_false_result():
