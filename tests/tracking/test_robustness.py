@@ -119,3 +119,29 @@ def test_meets_every_target(draw, request):
     assert not isinstance(result, InputError), str(result)
     assert result.ok, result.reason
     assert not _misses(scene, truth, result)
+
+
+def test_a_steady_centre_bias_is_flagged_by_the_disk_area():
+    """A draw whose centre is off among the grains without scattering (seed 133: a bright
+    projectile over dark grains and a mid-grey backdrop at 30 px/cm, a gap beside the disk
+    read as its edge): the scatter check cannot see it, the area check does; a clean draw
+    passes the area check."""
+    biased = random_scene(133, "grains")
+    frames, truth = render_drop(biased)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        r = track_frames(frames, TrackOptions(fps=biased.fps))
+    d = r.trajectory.data
+    after = (d["t_s"] > 0.005).to_numpy() & d["found"].to_numpy()
+    err = np.hypot(d["x_px"] - truth["x_px"], d["y_px"] - truth["y_px"]).to_numpy()[after]
+    assert np.sqrt(np.mean(err**2)) > TARGET_RMS["grains"]  # the bias is there
+    assert r.meta["checks"]["precision"]["passed"]  # and it does not scatter
+    area = r.meta["checks"]["area"]
+    assert not area["passed"] and area["value_px"] > 0.05
+    assert any("area radius" in w for w in r.warnings) and r.flagged
+
+    clean = random_scene(0, "clean")
+    frames, truth = render_drop(clean)
+    r = track_frames(frames, TrackOptions(fps=clean.fps,
+                                          surface_y_px=truth.attrs["surface_y_px"]))
+    assert r.meta["checks"]["area"]["passed"], r.meta["checks"]["area"]
