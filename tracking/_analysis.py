@@ -19,7 +19,7 @@ checks that decide whether the trajectory may be written:
 - the centre is precise among the grains: its scatter about a local
   parabola after impact is below 0.08 px (else a warning; a bias that does not
   scatter is not seen by this check), and the disk's area radius there is
-  within 0.05 px of the free fall's (else a warning: coverage gained or lost on
+  within 0.075 px of the free fall's (else a warning: coverage gained or lost on
   one side of the edge, a steady bias of the centre of up to twice as much).
 
 Flagged frames keep their pixel position but get no depth. When more than
@@ -60,10 +60,11 @@ small one of the simulator's tiny preset)."""
 MAX_SCATTER = 0.08
 """Largest frame-to-frame scatter of the centre after impact, px, that passes unflagged."""
 
-MAX_AREA_SHIFT = 0.05
+MAX_AREA_SHIFT = 0.075
 """Largest change of the disk's area radius after impact from the free fall's, px, that passes
 unflagged: coverage gained (or lost) on one side of the edge moves the centre by up to twice
-the radius's change, so this keeps such a bias below 0.1 px."""
+the radius's change, so this is half the centre's accuracy target among grains (0.15 px): a
+larger change allows a bias beyond the target."""
 
 
 
