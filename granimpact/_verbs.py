@@ -403,7 +403,7 @@ def _register_calibrate(sub) -> None:
                           "trial), OUT/index.html and OUT/figures/; run again, it reuses its "
                           "finished trials and runs.")
     p.add_argument("tracked", metavar="TRACKED.csv", help="a tracked trajectory (its sidecar "
-                   "holds v0)")
+                   "holds v0), or a lab's own table of t and y")
     add_options(p, calibration.calibrate, "--out", "--params", "--bounds", "--budget",
                 "--seeds", "--seed", "--batch", "--window", "--profile", "--preset", "--dt",
                 "--no-progress", "--json", required=("--out",),
@@ -414,6 +414,9 @@ def _register_calibrate(sub) -> None:
                        "--preset": "the bed and projectile: a preset name (paper, small, "
                                    "tiny) or a JSON file of the lab's own (sections bed, "
                                    "projectile; docs/calibration.md)"})
+    add_options(p, calibration.calibrate, "--units", "--v0", group="a lab's own table of depths",
+                helps={"--v0": "impact speed of a table of depths without one, m/s; "
+                               "without it, fitted from its free fall"})
     add_options(p, calibration.calibrate, "--scheduler", "--workers", "--threads",
                 group="where it runs")
     p.set_defaults(func=_calibrate)
@@ -437,6 +440,8 @@ def _register_calibrate(sub) -> None:
                                    "calibration's (none: the calibration's)",
                        "--window": "the loss's window, START,END in s after impact "
                                    "(none: the calibration's)"})
+    add_options(p, calibration.predict, *_OWN, group="a lab's own tables of depths",
+                lists=("--v0",), helps=_OWN_HELPS)
     add_options(p, calibration.predict, "--scheduler", "--workers", "--threads",
                 group="where it runs")
     p.set_defaults(func=_predict)

@@ -66,7 +66,6 @@ from granimpact.formats import (
     check_out_dir,
     finished_key,
     read_run,
-    read_trajectory,
     surface_crossing_s,
     write_json,
 )
@@ -257,9 +256,15 @@ def setup_of(preset):
     return S.preset_of(preset)
 
 
-def _experiment(tracked, window_s):
-    """The tracked drop on the surface clock, inside the window: t, y, v, their sigmas."""
-    traj = read_trajectory(tracked)
+def _experiment(tracked, window_s, *, units=None, v0_m_s=None):
+    """The tracked drop on the surface clock, inside the window: t, y, v, their sigmas.
+
+    Read as :mod:`compare` reads it: a trajectory file, or a lab's own table of
+    ``t, y`` (``units``, ``v0_m_s``: :func:`granimpact.kinematics.read_measurement`).
+    """
+    import compare
+
+    traj = compare.load_inputs([tracked], units=units, v0_m_s=v0_m_s)[0].trajectory
     if traj.meta.get("v0_m_s") is None or not np.isfinite(float(traj.meta["v0_m_s"])):
         raise InputError(f"{tracked}: its sidecar has no v0_m_s; track it with `granimpact "
                          "track`, which measures v0 from the free fall.")
@@ -511,8 +516,8 @@ def _study(plan: _Plan, done: list, sampler_seed: int):
     return study, dists
 
 
-def _settings(plan: _Plan, tracked, profile: str) -> dict:
-    return {"tracked_sha256": _file_hash(tracked),
+def _settings(plan: _Plan, tracked, profile: str, units=None) -> dict:
+    return {"tracked_sha256": _file_hash(tracked), "units": units,
             "v0_m_s": plan.exp["v0"], "params": list(plan.params),
             "bounds": {k: list(v) for k, v in plan.bounds.items()},
             "seeds": list(plan.seeds), "profile": profile, "dt_s": plan.dt_s,
@@ -524,13 +529,15 @@ def calibrate(tracked, *, out, params=DEFAULT_PARAMS, bounds=None, budget: int =
               seeds: int = 2, seed: int = 0, profile: str = "quick", preset=S.FROM_PROFILE,
               dt_s=S.FROM_PROFILE, window_s=WINDOW_S, batch: int = 2,
               scheduler: str | None = None, workers: int | None = None,
-              threads: int | None = None, progress: bool = True) -> dict:
+              threads: int | None = None, units: str | None = None, v0_m_s=None,
+              progress: bool = True) -> dict:
     """The ``granimpact calibrate`` command: fit contact parameters to one tracked drop.
 
     Parameters
     ----------
     tracked : path
-        A tracked trajectory CSV (``granimpact track``) with ``v0_m_s`` in its sidecar.
+        A tracked trajectory CSV (``granimpact track``) with ``v0_m_s`` in its
+        sidecar, or a lab's own table of ``t, y`` (``units``, ``v0_m_s``).
     out : path
         Output folder: ``calibration.json``, ``trials.json``, ``index.html``,
         ``figures/`` (overlay, loss landscape) and the trials' runs in ``sweep/``.
@@ -558,6 +565,11 @@ def calibrate(tracked, *, out, params=DEFAULT_PARAMS, bounds=None, budget: int =
         Trials asked of the sampler and run at once (their runs in one Dask sweep).
     scheduler, workers, threads
         Where the runs go (:func:`granimpact.sweep.execute`).
+    units : str, optional
+        Units of a lab's own table's bare ``t, y`` columns, like ``"cm,ms"``.
+    v0_m_s : float, optional
+        The impact speed of a lab's own table without one (else fitted from its
+        free fall, :func:`granimpact.kinematics.read_measurement`).
     progress : bool
         A progress bar of trials finished, with the best loss so far.
 
@@ -602,7 +614,7 @@ step: at dt = 5e-06 s the lightest contact (4.9e-05 kg grains) is stable only fo
     w0, w1 = _window(window_s)
     if scheduler:
         scheduler = S.check_scheduler(scheduler)
-    exp = _experiment(tracked, (w0, w1))
+    exp = _experiment(tracked, (w0, w1), units=units, v0_m_s=v0_m_s)
     d = pre.projectile.diameter_m
     _check_projectile(d, exp, f"the bed {pre.name!r} drops a {d * 100:.3g} cm one: give the "
                               "lab's own (--preset SETUP.json) for a calibration of this drop")
@@ -614,7 +626,7 @@ step: at dt = 5e-06 s the lightest contact (4.9e-05 kg grains) is stable only fo
     S.run_config(exp["v0"], first, preset=pre, duration_s=plan.duration_s, dt_s=dt,
                  snapshot_times_s=(), contact_windows_s=(), **{k: rng[k][1] for k in names})
     out = check_out_dir(out)
-    settings = _settings(plan, tracked, profile)
+    settings = _settings(plan, tracked, profile, units)
     trials = _load_trials(out, settings)
     bar = _bar(budget, trials, progress)
     with contextlib.ExitStack() as stack:
@@ -767,7 +779,7 @@ def _finish(plan: _Plan, trials: list, out: Path, settings: dict,
                  "window_s": list(plan.window_s), "weighting": exp["weighting"],
                  "samples": len(exp["t"])},
         "experiment": {"path": exp["path"], "v0_m_s": exp["v0"],
-                       "sha256": settings["tracked_sha256"]},
+                       "units": settings["units"], "sha256": settings["tracked_sha256"]},
         "setup": {"preset": plan.preset.to_dict(), "seeds": list(plan.seeds),
                   "dt_s": plan.dt_s, "duration_s": plan.duration_s,
                   "profile": settings["profile"], "bounds": settings["bounds"],
@@ -836,7 +848,9 @@ def draw_calibration(folder) -> dict:
     out = Path(folder)
     cal = read_calibration(out)
     st = cal["setup"]
-    plan = _Plan(exp=_experiment(cal["experiment"]["path"], tuple(cal["loss"]["window_s"])),
+    ex = cal["experiment"]
+    plan = _Plan(exp=_experiment(ex["path"], tuple(cal["loss"]["window_s"]),
+                                 units=ex.get("units"), v0_m_s=ex["v0_m_s"]),
                  preset=S.preset_of(st["preset"]), params=tuple(cal["fitted"]),
                  bounds={k: tuple(v) for k, v in st["bounds"].items()},
                  seeds=tuple(st["seeds"]), dt_s=st["dt_s"], duration_s=st["duration_s"],
@@ -1026,7 +1040,8 @@ def _check_projectile(mine: float, exp: dict, what: str) -> None:
 
 def predict(calibration, tracked, *, out, preset=None, window_s=None,
             scheduler: str | None = None, workers: int | None = None,
-            threads: int | None = None, progress: bool = True) -> dict:
+            threads: int | None = None, units: str | None = None, v0_m_s=None,
+            progress: bool = True) -> dict:
     """The ``granimpact predict`` command: other drops simulated with calibrated parameters.
 
     Each tracked drop is simulated at its own measured v0 with the
@@ -1048,6 +1063,9 @@ def predict(calibration, tracked, *, out, preset=None, window_s=None,
         The bed these drops were made on; refused when it is not the calibration's.
     window_s : (float, float), optional
         The loss's window; default the calibration's.
+    units, v0_m_s
+        For a lab's own tables of ``t, y``, as :func:`compare.analyse` (a ``v0_m_s``
+        list goes to the tables without a v0 of their own, in order).
     scheduler, workers, threads, progress
         As :func:`calibrate`.
 
@@ -1071,7 +1089,10 @@ def predict(calibration, tracked, *, out, preset=None, window_s=None,
         raise InputError("predict needs at least one tracked drop (TRACKED.csv).")
     setup = cal["setup"]
     window = _window(window_s if window_s is not None else cal["loss"]["window_s"])
-    exps = [_experiment(p, window) for p in tracked]
+    # every file read and checked at once (a --v0 list goes to the tables in order)
+    speeds = compare.load_inputs(tracked, units=units, v0_m_s=v0_m_s)
+    exps = [_experiment(p, window, units=units, v0_m_s=r.v0_m_s if v0_m_s is not None else None)
+            for p, r in zip(tracked, speeds, strict=True)]
     mine = setup["preset"]["projectile"]["diameter_m"]
     for exp in exps:
         _check_projectile(mine, exp, f"the calibration's is {mine * 100:.3g} cm: the "
@@ -1114,7 +1135,7 @@ def predict(calibration, tracked, *, out, preset=None, window_s=None,
         table.to_csv(tmp, index=False)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", Note)
-        page = compare.write_report(tracked, sim=sims, out=out / "report", progress=progress)
+        page = compare.write_report(speeds, sim=sims, out=out / "report", progress=progress)
     summary = json.loads((out / "report" / "summary.json").read_text())
     alpha = summary.get("alpha_s_per_cm_by_source", {})
     figs = _draw_prediction(drops, out)

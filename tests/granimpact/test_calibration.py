@@ -319,3 +319,19 @@ def test_a_drop_of_another_projectile_is_said(calibrated, drops, tmp_path):
                                   "1.82 cm"), pytest.raises(InputError, match="no Dask"):
         K.predict(out / "calibration.json", [other], out=tmp_path / "q", progress=False,
                   scheduler="tcp://127.0.0.1:9")
+
+
+def test_a_labs_own_table_is_the_same_experiment(drops, tmp_path):
+    """The tracked drop as a bare table in cm and ms (no sidecar, v0 given) is the
+    experiment the trajectory file is: the same samples, v0 and weighting."""
+    import pandas as pd
+
+    d = pd.read_csv(drops[2.0])
+    # bare columns in cm and ms: v in cm/ms
+    pd.DataFrame({"t": d["t_s"] * 1e3, "y": d["y_m"] * 100, "v": d["v_m_s"] * 0.1}).to_csv(
+        tmp_path / "own.csv", index=False)
+    a = K._experiment(drops[2.0], (0.0, 0.03))
+    b = K._experiment(tmp_path / "own.csv", (0.0, 0.03), units="cm,ms", v0_m_s=2.0)
+    assert b["v0"] == a["v0"] == 2.0
+    for key in ("t", "y", "v", "sy", "sv"):
+        np.testing.assert_allclose(b[key], a[key], rtol=1e-9, atol=1e-12, err_msg=key)
