@@ -5,15 +5,17 @@ then predict drops at 1.12 and 3.63 m/s: footage rendered as the sample was
 (:mod:`tracking.artificial`, the paper's constant deceleration, alpha = 0.0064 s/cm) and
 tracked the same way, and say whether the calibrated model gives a = alpha v0 g with one
 alpha. ``identify``: the known answer; an "experiment" simulated at known parameters on a
-bed seed the calibration never uses (its trajectory sampled at 1 kHz, not filmed and
-tracked), calibrated from the paper's values; prints the recovered values and the
+bed seed the calibration never uses (its trajectory sampled at 1 kHz, or with
+``--footage PX_PER_CM`` filmed by ``granimpact footage`` and tracked), calibrated from the
+paper's values; prints the recovered values and the
 uncertainty the calibration reports, for each point of ``POINTS``.
 
 Usage::
 
     python benchmarks/calibration_paper.py paper OUT [--budget 40] [--seeds 2] [--workers 2]
     python benchmarks/calibration_paper.py identify OUT [--preset tiny] [--budget 30] \
-        [--seeds 4] [--v0 2.0] [--window 0,0.03] [--duration 0.07] [--dt 5e-6] [--points 3]
+        [--seeds 4] [--v0 2.0] [--window 0,0.03] [--duration 0.07] [--dt 5e-6] [--points 3] \
+        [--footage 10]
 
 Each step prints its wall time and the CPU (lscpu); a step run again reuses its finished
 trials and runs (the calibration's keys).
@@ -112,8 +114,25 @@ def paper(out: Path, *, budget: int, seeds: int, workers: int | None) -> None:
                  + ", ".join(f"{x:.5f}" for x in vals) + " s/cm")
 
 
+def _filmed(run, px_per_cm: float, out: Path) -> Path:
+    """A recorded run filmed by ``granimpact footage`` (1 kHz, 20 ms of free fall) and
+    tracked by ``granimpact track`` with nothing given but the rate and the projectile's
+    diameter (a lab knows both): the experiment's CSV."""
+    import simulate
+    import tracking
+
+    video = simulate.render_footage(run, out / "experiment.avi", px_per_cm=px_per_cm,
+                                    pre_impact_s=0.02, width_px=640, height_px=480,
+                                    progress=False)
+    side = json.loads(video.with_suffix(".json").read_text())
+    tracking.track_videos([video], fps=side["fps"], diameter_m=side["diameter_m"],
+                          out=out / "tracked", progress=False)
+    return out / "tracked" / f"{video.stem}.csv"
+
+
 def identify(out: Path, *, preset: str, budget: int, seeds: int, v0: float, window,
-             duration: float, dt: float, workers: int | None, points: int = 3) -> None:
+             duration: float, dt: float, workers: int | None, points: int = 3,
+             footage: float | None = None) -> None:
     from bench_tracking import _cpu
 
     import simulate
@@ -126,7 +145,20 @@ def identify(out: Path, *, preset: str, budget: int, seeds: int, v0: float, wind
     for i, point in enumerate(POINTS[:points]):
         run = simulate.run_drop(v0, preset=preset, duration_s=duration, dt_s=dt,
                                 seed=EXPERIMENT_SEED, snapshot_times_s=(),
-                                contact_windows_s=(), progress=False, **point)
+                                contact_windows_s=(), progress=False,
+                                frame_interval_s=1e-3 if footage else 0.0, **point)
+        if footage:
+            tracked = _filmed(run, footage, out / f"point{i}")
+            meta = json.loads(tracked.with_suffix(".json").read_text())
+            _say(t0, f"filmed at {footage:g} px/cm and tracked: v0 {meta['v0_m_s']:.4f} m/s "
+                     f"(true {v0}), g {meta['g_fit_m_s2']:.3f} m/s^2")
+            t1 = time.perf_counter()
+            cal = calibrate(tracked, out=out / f"point{i}" / "calibration", preset=preset,
+                            dt_s=dt, window_s=window, budget=budget, seeds=seeds,
+                            workers=workers, progress=False)
+            rows.append(_row(point, cal, t1))
+            _say(t0, json.dumps(rows[-1]))
+            continue
         d = run.trajectory.data
         shift, _ = surface_crossing_s(d)
         d = d.assign(t_s=d["t_s"] - shift)
@@ -140,16 +172,8 @@ def identify(out: Path, *, preset: str, budget: int, seeds: int, v0: float, wind
         cal = calibrate(exp.with_suffix(".csv"), out=out / f"point{i}" / "calibration",
                         preset=preset, dt_s=dt, window_s=window, budget=budget, seeds=seeds,
                         workers=workers, progress=False)
-        row = {"truth": point, "wall_s": round(time.perf_counter() - t1, 1),
-               "method": cal["uncertainty_method"], "loss_at_best": cal["loss_at_best"],
-               "noise": cal["noise"]["loss"]}
-        for k, truth in point.items():
-            u = cal["uncertainty"][k]
-            lo, hi = u["interval"]
-            row[k] = {"found": cal["parameters"][k], "sigma": u["sigma"],
-                      "interval": [lo, hi], "truth_inside": bool(lo <= truth <= hi)}
-        rows.append(row)
-        _say(t0, json.dumps(row))
+        rows.append(_row(point, cal, t1))
+        _say(t0, json.dumps(rows[-1]))
     print("| truth mu, gamma_s | found mu (interval) | found gamma_s (interval) | "
           "inside | loss at best / noise |")
     for r in rows:
@@ -159,6 +183,18 @@ def identify(out: Path, *, preset: str, budget: int, seeds: int, v0: float, wind
               f"({g['interval'][0]:.3g}-{g['interval'][1]:.3g}) | "
               f"{'yes' if m['truth_inside'] else 'no'}, {'yes' if g['truth_inside'] else 'no'} "
               f"| {r['loss_at_best']:.3g} / {r['noise']:.2g} |")
+
+
+def _row(point: dict, cal: dict, t1: float) -> dict:
+    row = {"truth": point, "wall_s": round(time.perf_counter() - t1, 1),
+           "method": cal["uncertainty_method"], "loss_at_best": cal["loss_at_best"],
+           "noise": cal["noise"]["loss"]}
+    for k, truth in point.items():
+        u = cal["uncertainty"][k]
+        lo, hi = u["interval"]
+        row[k] = {"found": cal["parameters"][k], "sigma": u["sigma"],
+                  "interval": [lo, hi], "truth_inside": bool(lo <= truth <= hi)}
+    return row
 
 
 def main(argv=None) -> None:
@@ -174,13 +210,15 @@ def main(argv=None) -> None:
     ap.add_argument("--duration", type=float, default=0.07)
     ap.add_argument("--dt", type=float, default=5e-6)
     ap.add_argument("--points", type=int, default=len(POINTS), help="the first N of POINTS")
+    ap.add_argument("--footage", type=float, metavar="PX_PER_CM",
+                    help="identify: film each experiment at this scale and track it")
     a = ap.parse_args(argv)
     if a.what == "paper":
         paper(a.out, budget=a.budget or 40, seeds=a.seeds or 2, workers=a.workers)
     else:
         identify(a.out, preset=a.preset, budget=a.budget or 30, seeds=a.seeds or 4, v0=a.v0,
                  window=tuple(float(x) for x in a.window.split(",")), duration=a.duration,
-                 dt=a.dt, workers=a.workers, points=a.points)
+                 dt=a.dt, workers=a.workers, points=a.points, footage=a.footage)
 
 
 if __name__ == "__main__":
