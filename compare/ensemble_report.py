@@ -10,7 +10,6 @@ spread (each run's alpha against v0, and a against v0 with the fitted line).
 
 from __future__ import annotations
 
-import datetime as _dt
 import math
 from pathlib import Path
 
@@ -20,8 +19,8 @@ import numpy as np
 from compare.analysis import PAPER
 from compare.ensemble import Ensemble, analyse_sweep
 from compare.figures import STYLE, Figure, _new, _save, draw_all
-from compare.report import _CSS, _SCRIPT_HEAD, _SCRIPT_TAIL, _e, _figures, _fmt, _pm, _table
-from granimpact.formats import atomic_path, check_out_dir, tool_version, write_json
+from compare.report import _e, _figures, _fmt, _pm, _table, html_page
+from granimpact.formats import atomic_path, check_out_dir, write_json
 
 
 def _spread_figure(ens: Ensemble, folder: Path) -> Figure:
@@ -150,20 +149,12 @@ def render_ensemble_html(ens: Ensemble, *, title: str = "The paper's table from 
     contact = ", ".join(f"{k} = {_fmt(st[k])}" for k in ("k_N_per_m", "gamma_n_per_s",
                                                           "gamma_s_per_s", "mu")
                         if st.get(k) is not None) or "the preset's (the paper's)"
-    when = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     spread = (f"Each run's own a/(v0 g): {_pm(sp['mean'], sp['sem'], 3)} s/cm (mean &plusmn; "
               f"s.e. of {sp['n']} runs), run-to-run standard deviation "
               f"{_fmt(sp['sd'], 3)} s/cm ({_fmt(sp['cv'] * 100, 2)}%): a 5% alpha needs "
               f"about {sp['runs_for_5pct']} runs." if sp["n"] > 1 and math.isfinite(sp["cv"])
               else "One run: no spread.")
-    return f"""<!DOCTYPE html>
-<html lang="en"><head><meta charset="utf-8">
-<meta name="viewport" content="width=device-width, initial-scale=1">
-<title>{_e(title)}</title><style>{_CSS}</style>{_SCRIPT_HEAD}</head>
-<body><div id="page-status" hidden></div>
-<h1>{_e(title)}</h1>
-<p class="muted">granimpact {_e(tool_version())}, {when}. Reference: M. Pica Ciamarra et al.,
-Phys. Rev. Lett. 92, 194301 (2004). Sweep <code>{_e(s.get('folder'))}</code>:
+    return html_page(title, f"""<p class="muted">Sweep <code>{_e(s.get('folder'))}</code>:
 {c.get('finished', 0)} run(s) finished of {sum(c.values()) if c else 0}; preset
 {_e(st.get('preset'))}, {_fmt(st.get('duration_s'))} s after impact, time step
 {_fmt(st.get('dt_s'))} s, contact parameters {_e(contact)}; run on {_e(s.get('scheduler'))}.
@@ -180,9 +171,7 @@ projectile's bottom reaches the mean bed surface.</p>
 <h2>Per impact speed (mean &plusmn; s.e. over runs)</h2>{_per_v0(ens)}
 <h2>Force distributions: F* per impact speed</h2>{_fstar(ens)}
 <h2>Every run</h2>{_runs(ens)}
-<h2>Figures</h2>{_figures(ens.comparison)}
-{_SCRIPT_TAIL}</body></html>
-"""
+<h2>Figures</h2>{_figures(ens.comparison)}""")
 
 
 def write_ensemble_report(sweep_dir, *, out, progress: bool | None = None,

@@ -294,6 +294,26 @@ def _all_fits(comp: Comparison) -> str:
     return "".join(parts)
 
 
+def html_page(title: str, body: str) -> str:
+    """A self-contained report page: the toolkit's style, ``title`` as heading, then ``body``.
+
+    Every page the toolkit writes (the compare report, a sweep's, a calibration's) goes
+    through it, so that they look alike and the browser test's status checks run in each.
+    """
+    when = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    return f"""<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8">
+<meta name="viewport" content="width=device-width, initial-scale=1">
+<title>{_e(title)}</title><style>{_CSS}</style>{_SCRIPT_HEAD}</head>
+<body><div id="page-status" hidden></div>
+<h1>{_e(title)}</h1>
+<p class="muted">granimpact {_e(tool_version())}, {when}. Reference: M. Pica Ciamarra et al.,
+Phys. Rev. Lett. 92, 194301 (2004).</p>
+{body}
+{_SCRIPT_TAIL}</body></html>
+"""
+
+
 def _figures(comp: Comparison) -> str:
     out = []
     for name, fig in comp.figures.items():
@@ -318,17 +338,9 @@ def render_html(comp: Comparison, *, title: str = "Projectile impact: data again
     inputs = "".join(f"<li>{_e(r.name)} ({_e(r.run.source)}, v0 = {r.run.v0_m_s * 100:.1f} "
                      f"cm/s{_e(mass(r))}): <code>{_e(r.run.path)}</code></li>"
                      for r in comp.runs)
-    when = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     win = (f"{_fmt(s['impact_end_s']) if s['impact_end_s'] is not None else 'detected'}"
            f"&ndash;{_fmt(s['collapse_s']) if s['collapse_s'] is not None else 'detected'} s")
-    return f"""<!DOCTYPE html>
-<html lang="en"><head><meta charset="utf-8">
-<meta name="viewport" content="width=device-width, initial-scale=1">
-<title>{_e(title)}</title><style>{_CSS}</style>{_SCRIPT_HEAD}</head>
-<body><div id="page-status" hidden></div>
-<h1>{_e(title)}</h1>
-<p class="muted">granimpact {_e(tool_version())}, {when}. Reference: M. Pica Ciamarra et al.,
-Phys. Rev. Lett. 92, 194301 (2004). Files are SI; this page shows the paper's units.</p>
+    return html_page(title, f"""<p class="muted">Files are SI; the page shows the paper's units.</p>
 <h2>Inputs</h2><ul>{inputs}</ul>
 <p class="muted">Clock: t = 0 where the projectile's bottom first reaches the mean bed
 surface (y = 0), for experiment and simulation alike. Tracking puts its t = 0 there already;
@@ -349,9 +361,7 @@ memory is shorter than a sixth of the window.</p>
 m z'&sup2;/d1 &minus; k z; Poncelet m z'' = m g &minus; b z'&sup2; &minus; f0; each integrated
 from the window's start with free initial depth and speed and fitted to y(t). Lowest AIC is
 best (&Delta;AIC = 0); AIC takes the residuals as independent.</p>{_laws_table(comp)}
-<h2>Every fit</h2>{_all_fits(comp)}
-{_SCRIPT_TAIL}</body></html>
-"""
+<h2>Every fit</h2>{_all_fits(comp)}""")
 
 
 def write_report(experiments, *, sim=(), out, **options) -> Path:

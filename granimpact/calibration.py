@@ -907,18 +907,14 @@ def _landscape(plan: _Plan, result: dict):
     return fig
 
 
-_PAGE_CSS = ("body{font-family:Georgia,serif;max-width:60rem;margin:2rem auto;padding:0 1rem;"
-             "color:#222}table{border-collapse:collapse;font-size:.85rem}th,td{border:1px "
-             "solid #ccc;padding:.2rem .5rem}td.num{text-align:right}img{max-width:100%}"
-             ".muted{color:#666;font-size:.85rem}")
-
-
 def _num(x, d=4) -> str:
     return "&ndash;" if x is None else f"{x:.{d}g}"
 
 
 def _write_page(out: Path, result: dict, figs: list) -> None:
     import base64
+
+    from compare.report import html_page
 
     e = html.escape
     rows = "".join(
@@ -937,10 +933,8 @@ def _write_page(out: Path, result: dict, figs: list) -> None:
         f"{base64.b64encode((out / f).read_bytes()).decode()}'></figure>"
         for f in figs if f.endswith(".png"))
     n = result["noise"]
-    page = f"""<!DOCTYPE html><html lang="en"><head><meta charset="utf-8">
-<title>Calibration of the contact parameters</title><style>{_PAGE_CSS}</style></head><body>
-<h1>Calibration of the contact parameters</h1>
-<p class=muted>{e(result['tool'])}; experiment <code>{e(result['experiment']['path'])}</code>,
+    page = html_page("Calibration of the contact parameters", f"""<p class=muted>
+Experiment <code>{e(result['experiment']['path'])}</code>,
 v0 = {result['experiment']['v0_m_s'] * 100:.2f} cm/s; bed {e(result['setup']['preset']['name'])},
 seeds {e(', '.join(map(str, result['setup']['seeds'])))}, dt = {result['setup']['dt_s']:g} s;
 {e(result['setup']['sampler'])}.</p>
@@ -959,8 +953,7 @@ best point from {e(result['best_from'])}.</p>
 <h2>Figures</h2>{imgs}
 <h2>Every trial</h2><table><tr><th>#</th><th>kind</th>{''.join(
         f'<th>{e(_short(k))}</th>' for k in result['fitted'])}<th>loss</th><th>noise</th>
-<th>state</th></tr>{trials}</table></body></html>
-"""
+<th>state</th></tr>{trials}</table>""")
     with atomic_path(out / "index.html") as tmp:
         tmp.write_text(page, encoding="utf-8")
 
