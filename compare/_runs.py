@@ -120,7 +120,8 @@ def _is_complete(csv: Path) -> bool:
         return False
     try:
         meta = json.loads(side.read_text())
-        header = csv.open().readline().strip().split(",")
+        with csv.open() as f:
+            header = f.readline().strip().split(",")
     except (OSError, UnicodeDecodeError, json.JSONDecodeError):
         return True  # the strict reader says what is wrong
     return isinstance(meta, dict) and "v0_m_s" in meta and all(c in header for c in REQUIRED)
