@@ -26,9 +26,10 @@ How a calibration works (docs/calibration.md has the evidence):
 
   with y_sim, v_sim the mean over the trial's seeds interpolated at the
   experiment's samples, and sigma_y, sigma_v the tracking's errors when the file
-  has ``y_err_m`` / ``v_err_m_s`` columns, else the scales of the data (the
-  experiment's largest depth in the window, and v0): the loss is then the mean
-  squared relative misfit.
+  has ``y_err_m`` / ``v_err_m_s`` columns (``granimpact track`` writes them; the
+  loss is then a reduced chi-squared), else the scales of the data (the
+  experiment's largest depth in the window, and v0: a lab's own table without
+  errors), and the loss is the mean squared relative misfit.
 - **Noise.** Each trial's loss is also computed for each seed alone; the
   standard error of those, ``std / sqrt(seeds)``, is the seed-to-seed noise of
   the trial's loss. Its median over the trials is the calibration's noise level.
@@ -277,12 +278,17 @@ def _experiment(tracked, window_s, *, units=None, v0_m_s=None):
     t = d["t_s"].to_numpy(float) - (shift if np.isfinite(shift) else 0.0)
     y, v = d["y_m"].to_numpy(float), d["v_m_s"].to_numpy(float)
     w0, w1 = window_s
+    weighted = "y_err_m" in d and "v_err_m_s" in d
     ok = (t >= w0) & (t <= w1) & np.isfinite(y) & np.isfinite(v)
+    if weighted:  # a sample without its errors cannot be weighted
+        ok &= np.isfinite(d["y_err_m"].to_numpy(float)) & np.isfinite(
+            d["v_err_m_s"].to_numpy(float))
     if ok.sum() < 5:
-        raise InputError(f"{tracked}: only {int(ok.sum())} sample(s) with y and v lie in the "
+        raise InputError(f"{tracked}: only {int(ok.sum())} sample(s) with y and v"
+                         f"{' and their errors' if weighted else ''} lie in the "
                          f"window {w0:g}-{w1:g} s after impact; track more of the drop or "
                          "change --window.")
-    if "y_err_m" in d and "v_err_m_s" in d:
+    if weighted:
         sy, sv = d["y_err_m"].to_numpy(float)[ok], d["v_err_m_s"].to_numpy(float)[ok]
         weighting = "the tracking's errors (columns y_err_m, v_err_m_s)"
     else:

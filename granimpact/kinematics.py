@@ -39,14 +39,15 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from scipy.signal import savgol_filter
+from scipy.signal import savgol_coeffs, savgol_filter
 
 from granimpact.constants import G_M_S2
 from granimpact.errors import InputError, Note
 from granimpact.formats import Trajectory, read_sidecar, read_table, sidecar_path
 
 __all__ = ["FreeFall", "G_TOLERANCE", "LENGTH_UNITS", "TIME_UNITS", "default_savgol_window",
-           "fit_free_fall", "parse_units", "read_measurement", "savgol_derivatives"]
+           "fit_free_fall", "parse_units", "read_measurement", "savgol_derivatives",
+           "savgol_velocity_errors"]
 
 G_TOLERANCE = 0.05
 """A free fall whose fitted g is further than this (relative) from 9.81 m/s^2, and
@@ -251,9 +252,82 @@ def savgol_derivatives(t_s, y_m, *, window, split_at=0.0, polyorder=2):
     if len(t) < 2:
         return v, a
     dt = float(np.median(np.diff(t)))
+    for s, e, win in _savgol_runs(t, y, window, split_at, polyorder):
+        seg = y[s:e]
+        v[s:e] = savgol_filter(seg, win, polyorder, deriv=1, delta=dt, mode="interp")
+        a[s:e] = savgol_filter(seg, win, polyorder, deriv=2, delta=dt, mode="interp")
+    return v, a
+
+
+def savgol_velocity_errors(t_s, y_m, y_noise_m, *, window, split_at=0.0, polyorder=2):
+    """Standard error of :func:`savgol_derivatives`' velocity from independent errors of y.
+
+    The velocity is a linear filter of the depths, ``v_i = sum_j c_ij y_j``, so
+    independent errors ``sigma_j`` of the depths give ``sigma_v,i = sqrt(sum_j
+    c_ij^2 sigma_j^2)``: the filter's own coefficients, at the window's centre
+    and, near a run's ends, at the off-centre positions its ``interp`` mode
+    evaluates (:func:`scipy.signal.savgol_coeffs` with ``pos``). An error common
+    to every sample (an offset of the surface) does not enter a velocity; give
+    only the part that changes from sample to sample.
+
+    Parameters
+    ----------
+    t_s, y_m : ndarray, shape (n,)
+        As for :func:`savgol_derivatives` (NaN in ``y_m`` where not tracked).
+    y_noise_m : float or ndarray, shape (n,)
+        Standard error of each depth, independent from sample to sample, m.
+    window, split_at, polyorder
+        As for :func:`savgol_derivatives`.
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        Standard error of v, m/s; NaN where :func:`savgol_derivatives` gives no v.
+
+    Examples
+    --------
+    Depths with 1 mm of white noise, 1 kHz, an 11-sample window: the central
+    velocity's error is ``1e-3 * 1e3 * sqrt(12 / (11 * 120))``, about 0.095 m/s.
+
+    >>> import numpy as np
+    >>> t = np.arange(-20, 20) * 1e-3
+    >>> err = savgol_velocity_errors(t, np.zeros(40), 1e-3, window=11, split_at=1.0)
+    >>> round(float(err[20]), 4)
+    0.0953
+    """
+    t = np.asarray(t_s, float)
+    y = np.asarray(y_m, float)
+    var = np.broadcast_to(np.asarray(y_noise_m, float) ** 2, y.shape)
+    out = np.full_like(y, np.nan)
+    if len(t) < 2:
+        return out
+    dt = float(np.median(np.diff(t)))
+    for s, e, win in _savgol_runs(t, y, window, split_at, polyorder):
+        h = win // 2
+        seg = var[s:e]
+        n = e - s
+        # interior: the centred coefficients (savgol_coeffs is in convolution order)
+        c2 = savgol_coeffs(win, polyorder, deriv=1, delta=dt) ** 2
+        interior = np.convolve(seg, c2[::-1], mode="valid")
+        out[s + h:e - h] = np.sqrt(interior)
+        # the ends: the first and last windows' polynomial evaluated off-centre
+        for k in range(h):
+            ck = savgol_coeffs(win, polyorder, deriv=1, delta=dt, pos=k, use="dot") ** 2
+            out[s + k] = math.sqrt(float(ck @ seg[:win]))
+            ce = savgol_coeffs(win, polyorder, deriv=1, delta=dt, pos=win - 1 - k,
+                               use="dot") ** 2
+            out[s + n - 1 - k] = math.sqrt(float(ce @ seg[n - win:]))
+    return out
+
+
+def _savgol_runs(t, y, window, split_at, polyorder):
+    """(start, end, window) of each run of tracked samples on one side of ``split_at``.
+
+    Runs are cut at a change of side or a gap; a run shorter than
+    ``polyorder + 3`` samples is skipped; the window shrinks (odd) to a short run.
+    """
     ok = np.isfinite(y)
     side = t >= split_at
-    # run boundaries: a change of side, or a gap
     brk = np.flatnonzero((ok[1:] != ok[:-1]) | (side[1:] != side[:-1])) + 1
     starts = np.concatenate([[0], brk])
     ends = np.concatenate([brk, [len(t)]])
@@ -264,12 +338,7 @@ def savgol_derivatives(t_s, y_m, *, window, split_at=0.0, polyorder=2):
         win = min(int(window), n if n % 2 else n - 1)
         if win < polyorder + 3:
             continue
-        seg = y[s:e]
-        v[s:e] = savgol_filter(seg, win, polyorder, deriv=1, delta=dt, mode="interp")
-        a[s:e] = savgol_filter(seg, win, polyorder, deriv=2, delta=dt, mode="interp")
-    return v, a
-
-
+        yield int(s), int(e), win
 
 
 # --- a lab's own table of depths ------------------------------------------------------

@@ -34,7 +34,7 @@ from dataclasses import asdict
 
 import numpy as np
 import pandas as pd
-from scipy.signal import savgol_filter
+from scipy.signal import savgol_coeffs, savgol_filter
 
 from granimpact.constants import G_M_S2
 from granimpact.errors import InputError
@@ -44,6 +44,7 @@ from granimpact.kinematics import (
     default_savgol_window,
     fit_free_fall,
     savgol_derivatives,
+    savgol_velocity_errors,
 )
 from tracking.calibrate import scale_from_radii
 from tracking.kinematics import Gravity, gravity_angle
@@ -261,10 +262,18 @@ def analyse(tracker, source, opts, fps, fps_source, name, warn):
     y_m = np.where(located, (bottom - surface_v) * mpp, np.nan)
     window = opts.savgol_window or default_savgol_window(fps)
     vel, acc = savgol_derivatives(t, y_m, window=window, split_at=0.0)
+    errors = _depth_errors(frames, v, ff, k0, np.isin(flags, ("ok", "low_contrast")), surf_err)
+    noise_m = np.where(t < 0, errors["centre_free_fall_px"],
+                       errors["centre_after_impact_px"]) * mpp
+    y_err = np.where(located, np.sqrt(noise_m**2 + (surf_err * mpp) ** 2
+                                      + (y_m * rel_scale) ** 2), np.nan)
+    v_err = np.hypot(savgol_velocity_errors(t, y_m, noise_m, window=window, split_at=0.0),
+                     vel * rel_scale)
+    errors.update(surface_px=surf_err, scale_rel=rel_scale)
     data = pd.DataFrame({
         "frame": frames, "t_s": t,
         "x_px": pos["x_px"].to_numpy(), "y_px": pos["y_px"].to_numpy(),
-        "y_m": y_m, "v_m_s": vel, "a_m_s2": acc,
+        "y_m": y_m, "v_m_s": vel, "a_m_s2": acc, "y_err_m": y_err, "v_err_m_s": v_err,
         "found": found, "flag": flags, "score": pos["score"].to_numpy(),
         "contrast": pos["contrast"].to_numpy(), "radius_px": radii,
     })
@@ -277,17 +286,48 @@ def analyse(tracker, source, opts, fps, fps_source, name, warn):
         free_fall_frames=[int(ff.frames[0]), int(ff.frames[-1])],
         free_fall_rms_px=ff.rms_px,
         savgol_window=int(window), savgol_polyorder=2,
+        depth_errors={**errors, "definition": _ERRORS_SAID},
         columns={"found": "projectile located in this frame",
                  "flag": "|".join(FLAGS),
                  "score": "match quality of the coarse detection, 1 - rms / contrast "
                           "(NaN: found by its outline)",
                  "contrast": "fraction of the edge with usable contrast",
-                 "radius_px": "radius from the coverage map's area, px"},
+                 "radius_px": "radius from the coverage map's area, px",
+                 "y_err_m": "standard error of y_m: the centre's frame-to-frame error, the "
+                            "surface row's and the scale's (depth_errors)",
+                 "v_err_m_s": "standard error of v_m_s: the centre's frame-to-frame error "
+                              "through the Savitzky-Golay filter, and the scale's"},
     )
     return pos, meta, Trajectory(data=data, meta=meta, name=name), ""
 
 
 _LOCATED = ("ok", "edge", "low_contrast")
+
+_ERRORS_SAID = (
+    "y_err_m = sqrt(c^2 + s^2) m_per_px (+) |y_m| scale_rel, v_err_m_s = c m_per_px through "
+    "the Savitzky-Golay filter (+) |v_m_s| scale_rel: c the centre's error along gravity "
+    "measured on this trajectory (before impact from the free fall's residuals, after it "
+    "from the scatter about a local parabola), independent from frame to frame; s the "
+    "surface row's, common to every frame; scale_rel the scale's relative error. A steady "
+    "bias of the centre among the grains (the area check's) is not in them.")
+
+
+def _depth_errors(frames, along, ff, k0, usable, surf_err):
+    """The centre's frame-to-frame error along gravity, px, before and after impact.
+
+    Before impact: the RMS residual of the free fall's fit (g known, two parameters),
+    corrected for them. After: the RMS residual about a local parabola (9 frames), divided
+    by ``sqrt(1 - c0)`` with ``c0`` the smoothing filter's central weight (the residual of
+    a linear smoother leaves that share of the variance). Where too few frames follow the
+    impact for that, the free fall's.
+    """
+    n = len(ff.frames)
+    before = float(ff.rms_px) * math.sqrt(n / max(n - 2, 1))
+    use = usable & (frames > k0 + 2)
+    res = _scatter(frames, np.where(np.isfinite(along), 0.0, np.nan), along, use)
+    after = res / math.sqrt(1.0 - savgol_coeffs(9, 2)[4]) if np.isfinite(res) else before
+    return {"centre_free_fall_px": before, "centre_after_impact_px": float(after),
+            "surface_px": surf_err}
 
 
 def _said(key, check):

@@ -6,18 +6,20 @@ module, which imports only numpy and pandas.
 
 Columns (SI units; the unit is part of the name):
 
-========== ==================================================================
-``t_s``    time since impact, s (negative before impact)
-``y_m``    depth of the projectile's bottom below the initial bed surface, m,
-           positive downward (the paper's y)
-``v_m_s``  downward velocity, m/s
-``a_m_s2`` downward acceleration, m/s^2
-``F_N``    (simulation) net vertical force of the grains on the projectile,
-           N, positive upward (drag)
-``frame``  (tracking) frame index
-``x_px``   (tracking) projectile centre, image pixels; the centre of pixel
-``y_px``   (row i, column j) is at x = j, y = i, y down
-========== ==================================================================
+=============== ==============================================================
+``t_s``         time since impact, s (negative before impact)
+``y_m``         depth of the projectile's bottom below the initial bed surface, m,
+                positive downward (the paper's y)
+``v_m_s``       downward velocity, m/s
+``a_m_s2``      downward acceleration, m/s^2
+``F_N``         (simulation) net vertical force of the grains on the projectile,
+                N, positive upward (drag)
+``frame``       (tracking) frame index
+``x_px``        (tracking) projectile centre, image pixels; the centre of pixel
+``y_px``        (row i, column j) is at x = j, y = i, y down
+``y_err_m``     (tracking) standard error of ``y_m``, m
+``v_err_m_s``   (tracking) standard error of ``v_m_s``, m/s
+=============== ==============================================================
 
 Other columns (quality flags, for example) may follow; they are kept.
 
@@ -44,7 +46,7 @@ SCHEMA_VERSION = 1
 REQUIRED = ("t_s", "y_m", "v_m_s", "a_m_s2")
 """Columns every trajectory has."""
 
-OPTIONAL = ("F_N", "frame", "x_px", "y_px")
+OPTIONAL = ("F_N", "frame", "x_px", "y_px", "y_err_m", "v_err_m_s")
 """Columns a producer adds when it has them."""
 
 SOURCES = ("tracking", "simulation")
@@ -58,6 +60,8 @@ UNITS = {
     "frame": "1",
     "x_px": "px",
     "y_px": "px",
+    "y_err_m": "m",
+    "v_err_m_s": "m/s",
 }
 
 # Column names a file in other units would use: a clear error beats a silent

@@ -335,3 +335,27 @@ def test_a_labs_own_table_is_the_same_experiment(drops, tmp_path):
     assert b["v0"] == a["v0"] == 2.0
     for key in ("t", "y", "v", "sy", "sv"):
         np.testing.assert_allclose(b[key], a[key], rtol=1e-9, atol=1e-12, err_msg=key)
+
+
+def test_the_tracking_errors_weight_the_loss(drops, tmp_path):
+    """A trajectory with y_err_m and v_err_m_s (as `granimpact track` writes) is weighted
+    by them, sample by sample; samples without their errors are left out."""
+    import pandas as pd
+
+    d = pd.read_csv(drops[2.0])
+    rng = np.random.default_rng(3)
+    d["y_err_m"] = rng.uniform(2e-4, 6e-4, len(d))
+    d["v_err_m_s"] = rng.uniform(2e-3, 6e-3, len(d))
+    d.loc[d.index[len(d) // 2], "v_err_m_s"] = np.nan
+    path = tmp_path / "weighted.csv"
+    write_trajectory(path, d, {"source": "tracking", "v0_m_s": 2.0})
+    plain = K._experiment(drops[2.0], (0.0, 0.03))
+    exp = K._experiment(path, (0.0, 0.03))
+    assert "tracking's errors" in exp["weighting"] and "scales" in plain["weighting"]
+    assert len(exp["t"]) == len(plain["t"]) - 1  # the sample without v_err_m_s
+    keep = np.isin(plain["t"], exp["t"])
+    np.testing.assert_allclose(exp["y"], plain["y"][keep])
+    # each sample keeps its own errors (matched by depth: the loss's clock is shifted)
+    rows = d.set_index("y_m").loc[exp["y"]]
+    np.testing.assert_allclose(exp["sy"], rows["y_err_m"].to_numpy())
+    np.testing.assert_allclose(exp["sv"], rows["v_err_m_s"].to_numpy())

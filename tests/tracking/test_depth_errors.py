@@ -1,0 +1,83 @@
+"""The tracking's error columns, y_err_m and v_err_m_s, against errors measured on truth.
+
+``savgol_velocity_errors`` is a linear propagation; it is held to a Monte Carlo of the
+filter itself, across an impact and a gap. The tracker's errors are held to rendered
+drops whose true path is known (noise 3 and 6 grey levels, seed 3): before impact
+the measured centre error along y was 1.04-1.05 times the estimate; after impact its
+scatter 1.30-1.43 times (beside a steady bias of about -0.07 px, which the columns do
+not claim to hold: the area check's business), and the measured velocity errors
+1.45-1.60 times v_err_m_s (the centre's errors are correlated over a few frames,
+which a white-noise propagation does not see). The bounds below are those
+factors with margin: an estimate off by a factor of two either way fails them.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+from granimpact.kinematics import savgol_derivatives, savgol_velocity_errors
+from tracking import TrackOptions, render_drop, track_frames
+
+
+def test_velocity_errors_match_a_monte_carlo_of_the_filter():
+    t = np.arange(-40, 70) * 1e-3
+    y = np.zeros_like(t)
+    y[60:63] = np.nan  # a gap: runs on either side are filtered apart
+    sigma = np.where(t < 0, 2e-4, 5e-4)
+    est = savgol_velocity_errors(t, y, sigma, window=11, split_at=0.0)
+    rng = np.random.default_rng(7)
+    draws = np.array([savgol_derivatives(t, y + rng.normal(0.0, sigma), window=11,
+                                         split_at=0.0)[0] for _ in range(4000)])
+    sd = draws.std(axis=0)
+    ok = np.isfinite(est)
+    assert np.array_equal(ok, np.isfinite(sd))
+    # 4000 draws: a standard deviation known to about 1.1%; 5% is 4.5 of those
+    assert np.max(np.abs(sd[ok] / est[ok] - 1)) < 0.05
+    # the ends of a run (off-centre coefficients) are noisier than its middle
+    assert est[0] > 2 * est[20]
+
+
+@pytest.fixture(scope="module", params=[3.0, 6.0])
+def noisy(request):
+    frames, truth = render_drop(noise=request.param, seed=3)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        result = track_frames(frames, TrackOptions(fps=1000))
+    assert result.ok, result.reason
+    return truth, result
+
+
+def test_error_columns_hold_the_measured_errors(noisy):
+    truth, result = noisy
+    d = result.trajectory.data
+    parts = result.meta["depth_errors"]
+    t = d["t_s"].to_numpy()
+    found = d["found"].to_numpy()
+    dy = d["y_px"].to_numpy() - truth["y_px"].to_numpy()
+    before, after = found & (t < 0), found & (t > 0.005)
+    ratio = dy[before].std() / parts["centre_free_fall_px"]
+    assert 0.67 < ratio < 1.5, ratio
+    ratio = dy[after].std() / parts["centre_after_impact_px"]
+    assert 0.9 < ratio < 2.0, ratio
+    # y's error holds the surface row's, common to every frame
+    mpp = result.meta["m_per_px"]
+    y_err = d["y_err_m"].to_numpy()
+    assert np.all(y_err[found] >= parts["surface_px"] * mpp * (1 - 1e-12))
+    assert np.all(np.isnan(y_err[~found]))
+    # velocity: the true one from the truth's exact parabolas (central differences)
+    v_true = np.gradient(truth["y_px"].to_numpy()) * mpp * truth.attrs["fps"]
+    z = (d["v_m_s"].to_numpy() - v_true) / d["v_err_m_s"].to_numpy()
+    inner = (t > -0.04) & (t < -0.005) | (t > 0.01) & (t < 0.15)
+    rms = float(np.sqrt(np.nanmean(z[inner & found] ** 2)))
+    assert 0.9 < rms < 3.0, rms
+
+
+def test_sidecar_says_what_the_errors_hold(noisy):
+    _, result = noisy
+    parts = result.meta["depth_errors"]
+    assert {"centre_free_fall_px", "centre_after_impact_px", "surface_px",
+            "scale_rel", "definition"} <= set(parts)
+    assert "y_err_m" in result.meta["columns"] and "v_err_m_s" in result.meta["columns"]
