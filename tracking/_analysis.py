@@ -61,6 +61,9 @@ small one of the simulator's tiny preset)."""
 MAX_SCATTER = 0.08
 """Largest frame-to-frame scatter of the centre after impact, px, that passes unflagged."""
 
+MAX_V0_ERR = 0.005
+"""Largest relative standard error of v0 that passes unflagged (the accuracy target of v0)."""
+
 MAX_AREA_SHIFT = 0.075
 """Largest change of the disk's area radius after impact from the free fall's, px, that passes
 unflagged: coverage gained (or lost) on one side of the edge moves the centre by up to twice
@@ -151,10 +154,13 @@ def analyse(tracker, source, opts, fps, fps_source, name, warn):
     meta["rotation"] = {**asdict(grav),
                         "definition": "gravity along (sin, cos) of the angle in image (x, y); "
                                       "depths are taken along it"}
-    if grav.source not in ("given", "none") and abs(grav.angle_deg - surf.tilt_deg) > max(
+    # a level bed is perpendicular to gravity: gravity along (sin a, cos a) in (x, y down)
+    # makes the surface's row fall by tan(a) per column to the right, a tilt of -a
+    if grav.source not in ("given", "none") and abs(grav.angle_deg + surf.tilt_deg) > max(
             1.0, 3 * grav.angle_err_deg) and surf.n_columns:
         warn.append(f"{name}: the free fall points {grav.angle_deg:+.2f} deg from the image's "
-                    f"vertical but the bed's surface is tilted {surf.tilt_deg:+.2f} deg; a bed "
+                    f"vertical, so a level bed would be tilted {-grav.angle_deg:+.2f} deg, but "
+                    f"its surface is tilted {surf.tilt_deg:+.2f} deg; a bed "
                     "not level, or a throw that was not a drop (--rotation-deg sets the angle)")
     v = x * sin_t + y * cos_t  # along gravity, px
     surface_v = surf.x_mean_px * sin_t + surf.y_px * cos_t
@@ -198,6 +204,9 @@ def analyse(tracker, source, opts, fps, fps_source, name, warn):
     rel_scale = scale.m_per_px_err / mpp if mpp else 0.0
     v0_err = math.hypot(v0_fit_err, v0 * rel_scale)
     k0 = ff.impact_frame
+    # the surface row's share of v0's error: a slow drop meets the bed slowly, so a given
+    # error of the row moves the instant of impact, and v0 with it, the more
+    v0_surface_err = ff.g_px_per_frame2 * surf_err / ff.v0_px_per_frame * mpp * fps
 
     flags = pos["flag"].to_numpy().astype(object)
     radii = pos["radius_px"].to_numpy()
@@ -233,6 +242,9 @@ def analyse(tracker, source, opts, fps, fps_source, name, warn):
     checks["area"] = {"passed": not abs(shift) > MAX_AREA_SHIFT, "value_px": shift,
                       "limit": f"area radius after impact within {MAX_AREA_SHIFT} px of the "
                                "free fall's"}
+    checks["v0"] = {"passed": not v0_err > MAX_V0_ERR * v0, "value_rel": v0_err / v0,
+                    "surface_share_rel": v0_surface_err / v0,
+                    "limit": f"standard error of v0 below {100 * MAX_V0_ERR:g}% of it"}
     meta["checks"] = checks
     meta["area_radius_shift_px"] = shift
     meta["flagged_frames"] = n_flagged
@@ -246,6 +258,14 @@ def analyse(tracker, source, opts, fps, fps_source, name, warn):
                     f"{'larger' if shift > 0 else 'smaller'} than in the free fall: part of "
                     "what surrounds it is read as the disk's edge (or the reverse) on some "
                     f"side, which can move the centre by up to {2 * abs(shift):.2f} px there")
+    if not checks["v0"]["passed"]:
+        surface_said = (f"mostly the surface row's {surf_err:.2f} px (a slow drop reaches "
+                        "the bed slowly, so the row's error moves the impact, and v0, the "
+                        "more); --surface-y-px, if it is known better, narrows it"
+                        if v0_surface_err > 0.5 * v0_err else
+                        "mostly the free fall's fit: film more of the fall")
+        warn.append(f"{name}: v0 = {v0:.4f} +- {v0_err:.4f} m/s, an uncertainty of "
+                    f"{100 * v0_err / v0:.2f}%, above {100 * MAX_V0_ERR:g}%: {surface_said}")
     if not meta["trusted"]:
         what = "; ".join(f"{k}: {_said(k, c)}" for k, c in checks.items() if not c["passed"])
         return pos, meta, None, (
@@ -331,6 +351,8 @@ def _depth_errors(frames, along, ff, k0, usable, surf_err):
 
 
 def _said(key, check):
+    if "value_rel" in check:
+        return f"{100 * check['value_rel']:.2f}%"
     if "value_px" in check:
         return f"{check['value_px']:+.2f} px" if key == "area" else f"{check['value_px']:.2f} px"
     n = check.get("frames", check.get("frames_not_found"))

@@ -1,4 +1,4 @@
-"""The tracking's error columns, y_err_m and v_err_m_s, against errors measured on truth.
+"""The tracking's errors (the y_err_m and v_err_m_s columns, v0's) against errors measured on truth.
 
 ``savgol_velocity_errors`` is a linear propagation; it is held to a Monte Carlo of the
 filter itself, across an impact and a gap. The tracker's errors are held to rendered
@@ -81,3 +81,24 @@ def test_sidecar_says_what_the_errors_hold(noisy):
     assert {"centre_free_fall_px", "centre_after_impact_px", "surface_px",
             "scale_rel", "definition"} <= set(parts)
     assert "y_err_m" in result.meta["columns"] and "v_err_m_s" in result.meta["columns"]
+
+
+def test_a_slow_drop_says_how_uncertain_its_v0_is():
+    """At 0.6 m/s and 10 px/cm a row's error of half a pixel moves v0 by about 1%: the
+    drop is written with v0's error in a warning, and its v0 lies within it."""
+    frames, truth = render_drop(v0_m_s=0.6, px_per_cm=10.0, n_frames=120, seed=5)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        r = track_frames(frames, TrackOptions(fps=1000))
+    assert r.ok, r.reason
+    check = r.meta["checks"]["v0"]
+    assert not check["passed"] and check["surface_share_rel"] > 0.5 * check["value_rel"]
+    assert [w for w in r.warnings if "v0 = " in w and "surface row" in w], r.warnings
+    v0, err = r.meta["v0_m_s"], r.meta["v0_err_m_s"]
+    assert abs(v0 - truth.attrs["v0_m_s"]) < 3 * err
+    # a fast drop at the same scale is not warned
+    frames, _ = render_drop(v0_m_s=2.4, px_per_cm=10.0, n_frames=120, seed=5)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        fast = track_frames(frames, TrackOptions(fps=1000))
+    assert fast.meta["checks"]["v0"]["passed"], fast.meta["checks"]["v0"]

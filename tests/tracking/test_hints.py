@@ -107,8 +107,10 @@ def test_a_rotated_camera_gives_depth_along_gravity(small, angle):
     assert r.ok, r.reason
     rot = r.meta["rotation"]
     assert rot["angle_deg"] == pytest.approx(angle, abs=0.15)
-    assert r.meta["surface_tilt_deg"] == pytest.approx(-angle, abs=0.5) or \
-        r.meta["surface_tilt_deg"] == pytest.approx(angle, abs=0.5)
+    # the level bed's surface is perpendicular to gravity: its row rises to the right
+    # where gravity points to the right (tilt = -angle), and nothing says it is not level
+    assert r.meta["surface_tilt_deg"] == pytest.approx(-angle, abs=0.5)
+    assert not [w for w in r.warnings if "not level" in w], r.warnings
     d = r.trajectory.data
     ok = d["found"].to_numpy() & ~truth["at_edge"].to_numpy()
     err = d["y_m"].to_numpy()[ok] - truth["y_m"].to_numpy()[ok]
