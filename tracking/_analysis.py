@@ -233,6 +233,15 @@ def analyse(tracker, source, opts, fps, fps_source, name, warn):
         "free_fall_rms": {"passed": ff.rms_px < 1.0, "value_px": ff.rms_px,
                           "limit": "below 1 px"},
     }
+    cut = frames[flags == "edge_lost"]
+    checks["edge"] = {"passed": not len(cut), "frames": int(len(cut)),
+                      "limit": "placed wherever it is cut by the frame's edge"}
+    if len(cut):
+        after = not np.any(found & (frames > cut.max()))
+        warn.append(f"{name}: in {len(cut)} frame(s) ({_ranges(cut)}) the disk is cut by the "
+                    "frame's edge and too little of its edge in view has contrast to place it: "
+                    f"those frames have no depth{' and the trajectory ends there' if after else ''}"
+                    "; frame the camera to hold the whole path")
     scatter = _scatter(frames, x, y, np.isin(flags, ("ok", "low_contrast")) & (frames > k0 + 2))
     checks["precision"] = {"passed": not scatter > MAX_SCATTER, "value_px": scatter,
                            "limit": f"scatter about a smooth path after impact below "
@@ -348,6 +357,12 @@ def _depth_errors(frames, along, ff, k0, usable, surf_err):
     after = res / math.sqrt(1.0 - savgol_coeffs(9, 2)[4]) if np.isfinite(res) else before
     return {"centre_free_fall_px": before, "centre_after_impact_px": float(after),
             "surface_px": surf_err}
+
+
+def _ranges(frames) -> str:
+    """Frame numbers as runs: '3-7, 12'."""
+    runs = np.split(frames, np.flatnonzero(np.diff(frames) > 1) + 1)
+    return ", ".join(f"{r[0]}-{r[-1]}" if len(r) > 1 else f"{r[0]}" for r in runs)
 
 
 def _said(key, check):

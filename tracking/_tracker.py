@@ -135,10 +135,11 @@ class _Tracker:
         flag = "ok"
         if ref.in_frame_frac < 0.999:
             if ref.in_frame_frac < 0.4 or ref.contrast_frac < 0.25:
-                # little of the disk left in view: too little to place it
+                # little of the disk left in view, or of its edge with contrast: too little
+                # to place it
                 self.misses += 1
                 return self._record(k, "out_of_view" if ref.in_frame_frac < 0.4
-                                    else "not_found", score=score)
+                                    else "edge_lost", score=score)
             flag = "edge"
         elif ref.contrast_frac < 0.5:
             flag = "low_contrast"
@@ -276,22 +277,32 @@ class _Tracker:
         if self.appearance.fits(frame.shape, px, py, search):
             cx, cy, score = self.appearance.find(frame, px, py, search, gain=gain)
             if not score >= self.opts.min_score:
-                self.misses += 1
-                return self._record(k, "not_found", score=score)
+                return self._missed(k, px, py, score)
         else:
             # the disk reaches the frame's edge: the prediction is the coarse position
             cx, cy, score = px, py, np.nan
         ref = self._refine(frame, cx, cy, blur=0.5 * speed)
         if not self._radius_ok(ref) or math.hypot(ref.x - cx, ref.y - cy) > 3.0:
-            self.misses += 1
-            return self._record(k, "not_found", score=score)
+            return self._missed(k, px, py, score)
         if not np.isfinite(score):
             # placed without a match: it must still look like the projectile where in view
             score = self.appearance.quality_at(frame, ref.x, ref.y, gain=gain)
             if not score >= self.opts.min_score:
-                self.misses += 1
-                return self._record(k, "not_found", score=score)
+                return self._missed(k, px, py, score)
         self._accept(k, frame, ref, score, gain)
+
+    def _missed(self, k, px, py, score):
+        """A frame where the projectile was not placed near its prediction (px, py).
+
+        ``edge_lost`` where the predicted disk is cut by the frame's edge (leaving the
+        view, or entering it), where too little of its edge is in view to place it;
+        else ``not_found``.
+        """
+        self.misses += 1
+        R = self.radius
+        cut = (px - R < -0.5 or py - R < -0.5 or px + R > self.w - 0.5
+               or py + R > self.h - 0.5)
+        return self._record(k, "edge_lost" if cut else "not_found", score=score)
 
     def positions(self):
         return pd.DataFrame(self.rows, columns=["frame", "x_px", "y_px", "found", "flag",

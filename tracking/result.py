@@ -15,12 +15,14 @@ import pandas as pd
 from granimpact.formats import atomic_path, write_json, write_trajectory
 from tracking.overlay import write_failing_frames
 
-FLAGS = ("ok", "edge", "low_contrast", "not_found", "out_of_view", "before_start", "jump",
-         "diameter")
+FLAGS = ("ok", "edge", "low_contrast", "not_found", "edge_lost", "out_of_view", "before_start",
+         "jump", "diameter")
 """Values of the ``flag`` column: ``ok``; ``edge`` (found, touching the frame's
 edge); ``low_contrast`` (found, but less than half its edge stands out from
-the surroundings); ``not_found``; ``out_of_view`` (predicted outside the
-frame); ``before_start`` (before ``start_frame``); ``jump`` (found, but off the
+the surroundings); ``not_found``; ``edge_lost`` (not placed where the disk is
+cut by the frame's edge: too little of its edge in view has contrast);
+``out_of_view`` (predicted outside the frame, or less than 40% of the disk in
+it); ``before_start`` (before ``start_frame``); ``jump`` (found, but off the
 path its neighbours make, so no depth); ``diameter`` (found, but its
 apparent diameter is more than 8% off, so no depth)."""
 

@@ -120,3 +120,24 @@ def test_a_rotated_camera_gives_depth_along_gravity(small, angle):
     g = track_frames(frames, fps=small.fps, rotation_deg=angle)
     assert g.meta["rotation"]["source"] == "given"
     assert g.meta["rotation"]["angle_deg"] == angle
+
+
+def test_a_projectile_leaving_the_frame_is_written_up_to_the_edge():
+    """A frame 300 px tall at 8 px/cm: the projectile's bottom leaves through the frame's
+    bottom edge during penetration. Where too little of the cut disk's edge has contrast
+    the frames are `edge_lost` (no depth, named in a warning), not frames the tracker lost:
+    the trajectory is written, and every frame it places is within 0.5 px of the truth
+    (0.30 px at most when measured)."""
+    frames, truth = render_drop(height_px=300, px_per_cm=8.0, n_frames=200, seed=2)
+    r = track_frames(frames, fps=1000)
+    assert r.ok, r.reason
+    d = r.trajectory.data
+    flags = d["flag"].to_numpy()
+    cut = flags == "edge_lost"
+    assert cut.any() and r.meta["checks"]["followed"]["passed"]
+    assert not r.meta["checks"]["edge"]["passed"]
+    assert np.isnan(d["y_m"].to_numpy()[cut]).all()
+    assert [w for w in r.warnings if "cut by the frame's edge" in w], r.warnings
+    placed = d["found"].to_numpy()
+    err = np.hypot(d["x_px"] - truth["x_px"], d["y_px"] - truth["y_px"]).to_numpy()[placed]
+    assert err.max() < 0.5
