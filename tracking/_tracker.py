@@ -125,7 +125,9 @@ class _Tracker:
                           radius))
 
     def _refine(self, frame, x, y, blur):
-        return refine_disk(frame, x, y, self.radius, blur=blur, min_contrast=self.min_contrast)
+        # the edge is held to the circle of the radius once that is measured (3 clean frames)
+        return refine_disk(frame, x, y, self.radius, blur=blur, min_contrast=self.min_contrast,
+                           known_radius=len(self.clean_radii) >= 3)
 
     def _radius_ok(self, ref):
         return ref is not None and 0.75 * self.radius < ref.radius < 1.25 * self.radius
@@ -152,7 +154,10 @@ class _Tracker:
         clear = ref.y + R < self.surface.row_at(ref.x) - max(2.0, 2 * self.surface.roughness_px)
         if flag == "ok" and ref.contrast_frac > 0.98 and clear:
             self.clean_radii.append(ref.radius)
-            if self.radius_given is None and len(self.clean_radii) >= 3:
+            if len(self.clean_radii) >= 3:
+                # the radius the refinement holds the edge to: the image's own, also where
+                # the scale is given (a given scale is good to a percent, the image's
+                # radius to a hundredth of a pixel)
                 self.radius = float(np.median(self.clean_radii[-15:]))
             if not settled and len(self.clean_radii) >= _SETTLE:
                 self._redo_pending()

@@ -20,17 +20,55 @@ level :math:`I_o` just outside. A pixel of the edge band whose intensity is
     m = \\frac{I - I_o}{I_p - I_o}, \\quad 0 \\le m \\le 1,
 
 whatever the grain beside it (black, grey or a bright gap), because a pixel on
-a sharp edge, or a motion-blurred one, mixes the two levels linearly. A
-direction whose edge band holds a pixel more than 10% of the contrast (plus
-the noise) beyond either level is no mix of the two (a gap lighter or darker
-than a mid-grey projectile, between it and a grain) and is treated as a
-direction without contrast. Inside
+a sharp edge, or a motion-blurred one, mixes the two levels linearly. Inside
 the band the map is 1, outside it 0. The map's centroid is the disk's centre,
 and its sum the disk's area, :math:`\\pi R^2`, which gives the radius (the
-calibration) independently of blur. Directions where the edge has no contrast
-(a dark projectile against a black grain) and pixels outside the image carry
-no information: there the map holds the model disk at the current centre, a
-neutral value, and the estimate is iterated until it moves less than 0.005 px.
+calibration) independently of blur.
+
+Some directions carry no information, and there the map holds the model disk
+of the known radius :math:`R` at the current centre, a neutral value:
+
+- pixels outside the image;
+- directions where the edge has no contrast (a dark projectile against a
+  black grain);
+- directions whose edge band holds a pixel more than 10% of the contrast
+  (plus the noise) beyond either level: no mix of the two (a gap lighter or
+  darker than a mid-grey projectile, between it and a grain);
+- where :math:`R` is measured (``known_radius``: the tracker's, from the
+  free fall), directions whose edge may mix three levels and is off the
+  circle of radius :math:`R` that the others agree on. Where a third grey
+  lies between the projectile's and the surroundings' (the backdrop seen in
+  the thin gaps between the disk and the grains touching it), the edge
+  pixels mix three levels and read as partly covered, no pixel beyond either
+  level: the map gains area on that side, and its centroid moves toward it.
+  A direction is suspect when another direction's surroundings level lies
+  between its own two (more than 15% of the contrast from either): its
+  outside is a grain, and the backdrop seen elsewhere is in between. The
+  coverage summed over a direction's band, less the model disk's, divided by
+  the direction's arc, is its edge radius less :math:`R`; a circle of radius
+  :math:`R` about the centre moved by :math:`(d_x, d_y)` has
+  :math:`r(\\theta) - R = d_x \\cos\\theta + d_y \\sin\\theta`. That move is
+  fitted to the directions that are not suspect (two levels, a reliable
+  edge): the one most of them agree with, within three times their noise
+  (the projectile's spread over the contrast) and at least 0.1 px, among
+  those that pairs of them 60-120 degrees apart give, refitted by least
+  squares (tracking._edge). Where they are enough (at least 8 and 20% of
+  the directions measured) and agree (70% of them), and where few directions
+  fall short of that circle (at most 10%: three levels gain area, they do
+  not lose it), every direction off it by more than its tolerance carries no
+  information. Suspect directions on it, and an edge that reads three levels
+  all round (no two-level direction to hold it to; its gain moves no centre
+  where it is even), are left as they are.
+
+The centre is then iterated: the model fill follows the estimate, so the
+centroid of a map whose edge is filled to a share :math:`J` (a 2 x 2 matrix,
+the identity where all of it is) moves by :math:`J d` when the estimate
+moves by :math:`d`; each step is taken :math:`(I - J)^{-1}` times as far
+(at most 5 times), until the estimate moves less than ``tol`` (0.01 px).
+The radius is that of the map's area, the directions set aside as off the
+circle counted as measured: it measures the known radius (in the free fall),
+so it must not hold it, and it keeps showing the area gained among grains
+(the `area` check of the tracking).
 """
 
 from __future__ import annotations
@@ -42,6 +80,17 @@ import numpy as np
 _TWO_PI = 2.0 * np.pi
 
 _COM = [None]  # trackpy's refine_com_arr, bound on first use (importing trackpy takes ~1 s)
+
+
+_EDGE = [None]  # tracking._edge.clean_edge, bound on first use (numba compiles it)
+
+
+def _load_edge():
+    """Bind the edge's cleaning once per process (importing numba takes a moment)."""
+    from tracking._edge import clean_edge
+
+    _EDGE[0] = clean_edge
+    return clean_edge
 
 
 def _load_trackpy():
@@ -61,7 +110,8 @@ class Refined:
     x, y : float
         Centre, px (pixel (row i, column j) has its centre at x = j, y = i).
     radius : float
-        Radius from the area of the coverage map, px.
+        Radius from the area of the coverage map, px (directions set aside as
+        off the circle counted as measured).
     contrast_frac : float
         Fraction of the edge band that is in the image and has usable contrast
         (1 for a disk fully in view against any distinct surroundings).
@@ -88,7 +138,6 @@ class _Ring:
         self.lo = radius - _IN - blur - 2.5 - _SLACK
         self.hi = radius + _OUT + blur + _OUT_W + _SLACK
         self.interior = (r0 <= self.lo).astype(np.float64)
-        self.n_invalid_interior = int(((r0 <= self.lo) & ~valid).sum())
         sel = np.flatnonzero(((r0 > self.lo) & (r0 < self.hi)).ravel())
         self.flat = sel
         self.x = (sel % n).astype(np.float64)
@@ -97,6 +146,21 @@ class _Ring:
 
 
 _SLACK = 1.5
+_K_TOL = 3.0  # a direction's tolerance on its edge radius, in its noise's standard deviations
+_TOL_MIN = 0.1  # and at least this, px
+
+
+class _Trig(dict):
+    """Cosines and sines of the directions' middles, per number of directions."""
+
+    def __missing__(self, n):
+        a = (np.arange(n) + 0.5) * (_TWO_PI / n) - np.pi
+        self[n] = (np.cos(a), np.sin(a))
+        return self[n]
+
+
+_TRIG = _Trig()
+
 _BEYOND = 0.1  # share of the contrast beyond a level (plus noise) that is no mix
 # edge band: from _IN px inside the radius to _OUT px outside (plus the blur); the
 # surroundings' level is sampled in the _OUT_W px beyond it
@@ -104,7 +168,7 @@ _IN, _OUT, _OUT_W = 2.5, 1.5, 1.5
 
 
 def coverage_map(win, valid, cx, cy, radius, *, blur=0.0, min_contrast=10.0, n_bins=48,
-                 ring=None):
+                 ring=None, known_radius=True):
     """Coverage of each window pixel by a disk centred near (cx, cy) (window coordinates).
 
     Parameters
@@ -124,12 +188,27 @@ def coverage_map(win, valid, cx, cy, radius, *, blur=0.0, min_contrast=10.0, n_b
         surroundings along a direction, grey levels.
     n_bins : int
         Number of directions.
+    ring : _Ring, optional
+        The pixels near the edge from the previous call.
+    known_radius : bool
+        Whether ``radius`` is the disk's measured radius (to a few hundredths
+        of a pixel), so that directions off the circle are set aside.
 
     Returns
     -------
     m : ndarray, shape (n, n), float64
         Coverage, 0 to 1.
     contrast_frac, in_frame_frac : float
+        As in :class:`Refined` (the directions set aside as off the circle
+        still count as having contrast).
+    ring : _Ring
+        The pixels near the edge, to pass back while the centre moves little.
+    follow : ndarray, shape (2, 2)
+        The share of the edge filled with the model disk, per direction: moved
+        by d, the map's centroid moves by ``follow @ d``.
+    gained : float
+        Coverage the directions set aside as off the circle held beyond the
+        model disk's, px^2.
     """
     n = win.shape[0]
     if ring is None or np.hypot(cx - ring.cx0, cy - ring.cy0) > _SLACK:
@@ -179,22 +258,22 @@ def coverage_map(win, valid, cx, cy, radius, *, blur=0.0, min_contrast=10.0, n_b
         good_bin &= ~bad_bin
         band_good &= ~bad_bin[b]
     mr[band_good] = np.clip(raw[band_good], 0.0, 1.0)
-    fill = band & ~band_good
-    mr[fill] = np.clip(radius - r[fill] + 0.5, 0.0, 1.0)
+    n_contrast = int(band_good.sum())
+    n_band = max(int(band.sum()), 1)
+    # directions whose edge radius disagrees with the circle of the known radius that most
+    # directions agree on carry no information either; every band pixel without a measure
+    # holds the model disk at the current centre
+    follow, gained = (_EDGE[0] or _load_edge())(
+        b, r, band, band_good, mr, vals, inner, ip, io, cnt_i.astype(np.float64), contrast,
+        good_bin, float(radius), float(r_in), float(r_out), _K_TOL, _TOL_MIN, *_TRIG[n_bins],
+        bool(known_radius))
     m = ring.interior.copy()
     m.ravel()[ring.flat] = mr
-    n_band = max(int(band.sum()), 1)
-    # share of the map's mass that follows the estimate (model fill, interior outside the
-    # frame): the fixed-point iteration contracts by this factor, which the caller undoes
-    follow = float(mr[fill].sum())
-    if ring.n_invalid_interior:
-        follow += ring.n_invalid_interior
-    rho = follow / max(float(m.sum()), 1.0)
-    return m, float(band_good.sum()) / n_band, float((band & ok).sum()) / n_band, ring, rho
+    return m, n_contrast / n_band, float((band & ok).sum()) / n_band, ring, follow, gained
 
 
 def refine_disk(frame, x, y, radius, *, blur=0.0, min_contrast=10.0, n_bins=48,
-                max_iterations=8, tol=0.01):
+                max_iterations=8, tol=0.01, known_radius=True):
     """Sub-pixel centre and area radius of a disk near (x, y).
 
     Parameters
@@ -214,6 +293,10 @@ def refine_disk(frame, x, y, radius, *, blur=0.0, min_contrast=10.0, n_bins=48,
     max_iterations : int
     tol : float
         Stop when the centre moves less than this, px.
+    known_radius : bool
+        Whether ``radius`` is the disk's measured radius (to a few hundredths
+        of a pixel: the tracker's, from the free fall), so that directions
+        whose edge is off that circle are set aside; False for a first guess.
 
     Returns
     -------
@@ -250,24 +333,29 @@ def refine_disk(frame, x, y, radius, *, blur=0.0, min_contrast=10.0, n_bins=48,
     iterations = 0
     for it in range(1, max_iterations + 1):
         iterations = it
-        m, cfrac, vfrac, ring, rho = coverage_map(win, valid, cx, cy, radius, blur=blur,
-                                                  min_contrast=min_contrast, n_bins=n_bins,
-                                                  ring=ring)
+        m, cfrac, vfrac, ring, follow, gained = coverage_map(
+            win, valid, cx, cy, radius, blur=blur, min_contrast=min_contrast, n_bins=n_bins,
+            ring=ring, known_radius=known_radius)
         res = refine_com_arr(m, m, mask_radius, np.array([[cy, cx]]), max_iterations=10,
                              engine="numba", characterize=False)
         ny, nx = float(res[0, 0]), float(res[0, 1])
         if not (np.isfinite(nx) and np.isfinite(ny)):
             return None
-        # the part of the map that follows the estimate makes the iteration contract by
-        # rho toward the answer; stepping 1 / (1 - rho) times as far lands on it
-        gain = 1.0 / (1.0 - min(rho, 0.8))
-        nx, ny = cx + gain * (nx - cx), cy + gain * (ny - cy)
+        # the model fill follows the estimate: moved by d, the map's centroid moves by J d
+        # (J = follow), so the iteration contracts by J toward the answer; stepping
+        # (I - J)^-1 times as far lands on it (at most 5 times, in a direction nearly all
+        # filled)
+        lam, vec = np.linalg.eigh(follow)
+        step = vec @ ((vec.T @ np.array([nx - cx, ny - cy])) / (1.0 - np.minimum(lam, 0.8)))
+        nx, ny = cx + float(step[0]), cy + float(step[1])
         moved = np.hypot(nx - cx, ny - cy)
         cx, cy = nx, ny
         if abs(cx - half) > half - mask_radius - 1 or abs(cy - half) > half - mask_radius - 1:
             break  # drifted to the window's border: stop, the caller judges
         if moved < tol:
             break
-    area_r = float(np.sqrt(m.sum() / np.pi))
+    # the area of the disk as measured (the directions set aside as off the circle count
+    # as seen: the known radius is measured by this area, so it must not hold it)
+    area_r = float(np.sqrt(max(m.sum() + gained, 0.0) / np.pi))
     return Refined(x=cx + x0, y=cy + y0, radius=area_r, contrast_frac=cfrac,
                    in_frame_frac=vfrac, iterations=iterations)

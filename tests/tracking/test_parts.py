@@ -47,6 +47,49 @@ def test_refine_ignores_one_sided_surroundings():
     assert ref.y == pytest.approx(y, abs=0.03)
 
 
+def _half_among_grains(x, y, r, rg, *, back=84.0, grain=210.0, proj=46.0):
+    """A disk whose lower half touches two rows of grains; the backdrop's grey lies between.
+
+    The grains stand against the disk's edge from 10 to 170 degrees (below it), so
+    the pixels of its edge there mix three levels (projectile, the backdrop in the
+    thin gaps beside it, grain); above it the backdrop alone.
+    """
+    img = np.full((110, 110), back, np.float32)
+    cs = []
+    for row in range(2):
+        d = r + rg + row * 1.8 * rg
+        step = 2 * np.arcsin(rg / d)
+        cs += [(x + d * np.cos(a), y + d * np.sin(a))
+               for a in np.arange(np.radians(10), np.radians(170) + 1e-9, step)]
+    draw_disks(img, np.array(cs), np.full(len(cs), rg), np.full(len(cs), grain))
+    _draw_projectile(img, x, y, r, proj)
+    return img
+
+
+@pytest.mark.parametrize("x,y,r,rg", [(55.37, 50.62, 20.0, 5.0), (54.81, 50.13, 16.4, 4.0)])
+def test_refine_ignores_edge_read_among_grains(x, y, r, rg):
+    """A half of the edge among grains whose edge pixels mix in the backdrop's grey.
+
+    There the coverage reads the thin gaps of backdrop beside the disk as part of it
+    (no pixel is beyond either level), so the map gains area on the grains' side:
+    its centroid alone was 0.24-0.35 px off toward the grains and its area radius
+    0.18-0.26 px large (measured on these and similar disks). Those directions
+    (their outside a grain's grey, with the backdrop's, seen outside the upper
+    half, in between) have edge radii off the circle of the known radius that
+    the two-level half agrees with, so they carry no information: the centre is
+    now within 0.015 px. The area radius still counts them as measured (it is
+    how the radius is measured, and the tracking's `area` check reads it).
+    """
+    img = _half_among_grains(x, y, r, rg)
+    ref = refine_disk(img, round(x) + 0.6, round(y) - 0.7, r, min_contrast=20)
+    assert np.hypot(ref.x - x, ref.y - y) < 0.05
+    assert ref.radius > r + 0.1
+    assert ref.contrast_frac > 0.9  # the directions set aside still have contrast
+    old = refine_disk(img, round(x) + 0.6, round(y) - 0.7, r, min_contrast=20,
+                      known_radius=False)  # a first guess of the radius: nothing set aside
+    assert np.hypot(old.x - x, old.y - y) > 0.2
+
+
 def test_refine_disk_cut_by_the_frame_edge():
     img = _disk_image(50.2, 10.4, 17.3)  # top 7 px of the disk outside the frame
     ref = refine_disk(img, 51.0, 11.0, 17.3, min_contrast=20)

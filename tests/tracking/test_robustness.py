@@ -121,24 +121,31 @@ def test_meets_every_target(draw, request):
     assert not _misses(scene, truth, result)
 
 
-def test_a_steady_centre_bias_is_flagged_by_the_disk_area():
-    """A draw whose centre is off among the grains without scattering (seed 133: a bright
-    projectile over dark grains and a mid-grey backdrop at 30 px/cm, a gap beside the disk
-    read as its edge): the scatter check cannot see it, the area check does; a clean draw
-    passes the area check."""
-    biased = random_scene(133, "grains")
-    frames, truth = render_drop(biased)
+def test_an_edge_read_among_grains_is_set_aside_and_the_area_still_shows_it():
+    """Seed 133: a bright projectile over dark grains and a mid-grey backdrop at 30 px/cm.
+
+    The backdrop seen in the thin gaps between the disk and the grains touching it
+    is read as part of its edge there, which moved the centroid steadily (0.2 px
+    RMS after impact) without scattering. Those directions are off the circle of
+    the free fall's radius that the two-level directions agree on, so they are set
+    aside: the centre is now within 0.01 px RMS after impact. The area radius
+    still counts them (it is how the radius is measured), so the area check still
+    warns here (0.17 px): it no longer means the centre is off, only that the edge
+    read more than the disk among the grains. A clean draw passes the area check.
+    """
+    draw = random_scene(133, "grains")
+    frames, truth = render_drop(draw)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        r = track_frames(frames, TrackOptions(fps=biased.fps))
+        r = track_frames(frames, TrackOptions(fps=draw.fps))
     d = r.trajectory.data
     after = (d["t_s"] > 0.005).to_numpy() & d["found"].to_numpy()
     err = np.hypot(d["x_px"] - truth["x_px"], d["y_px"] - truth["y_px"]).to_numpy()[after]
-    assert np.sqrt(np.mean(err**2)) > TARGET_RMS["grains"]  # the bias is there
-    assert r.meta["checks"]["precision"]["passed"]  # and it does not scatter
+    assert np.sqrt(np.mean(err**2)) < 0.05 < TARGET_RMS["grains"]
+    assert r.meta["checks"]["precision"]["passed"]
     area = r.meta["checks"]["area"]
     assert not area["passed"] and area["value_px"] > 0.05
-    assert any("area radius" in w for w in r.warnings) and r.flagged
+    assert any("area radius" in w for w in r.warnings)
 
     clean = random_scene(0, "clean")
     frames, truth = render_drop(clean)
