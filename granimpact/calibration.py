@@ -303,6 +303,37 @@ def _experiment(tracked, window_s, *, units=None, v0_m_s=None):
             "name": traj.name}
 
 
+#: The seeds' spread, over the experiment's errors, beyond which the misfit is the bed's
+#: randomness more than the measurement's (and the intervals may not bound it).
+SPREAD_OVER_ERRORS = 2.0
+
+
+def _caution(result: dict, exp: dict) -> str:
+    """A caution where the bed's randomness, not the measurement, sets the misfit; or ''.
+
+    The loss weights the misfit by the experiment's errors; where the seeds' own spread
+    of y or v is several times those errors, the experiment (one realisation of a bed the
+    calibration never runs) can sit farther from the seeds' mean than the trials'
+    seed-to-seed noise, from which the intervals come, allows. On three known points of
+    the paper's bed (docs/calibration.md) that was so for 3 of the 6 known values, at
+    spreads 4 and 13 times the tracking's errors with two seeds.
+    """
+    n = result["noise"]
+    if n["y_spread_m"] is None or n["v_spread_m_s"] is None:
+        return ""
+    ry = n["y_spread_m"] / float(np.median(exp["sy"]))
+    rv = n["v_spread_m_s"] / float(np.median(exp["sv"]))
+    if max(ry, rv) <= SPREAD_OVER_ERRORS:
+        return ""
+    seeds = len(result["setup"]["seeds"])
+    return (f"the seeds' spread of y ({n['y_spread_m'] * 1e3:.2g} mm) and v "
+            f"({n['v_spread_m_s'] * 100:.2g} cm/s) is {ry:.1f} and {rv:.1f} times the "
+            "experiment's errors: the misfit is set by the bed's randomness more than by the "
+            f"measurement, and the intervals, from {seeds} seed(s), may be too narrow (on "
+            "known points of the paper's bed 3 of 6 values fell outside them); read them "
+            "as a lower bound, or calibrate with more --seeds")
+
+
 def _file_hash(path) -> str:
     p = Path(path)
     p = p / "trajectory.csv" if p.is_dir() else p.with_suffix(".csv")
@@ -793,6 +824,9 @@ def _finish(plan: _Plan, trials: list, out: Path, settings: dict,
                   "simulation_code": settings["simulation_code"]},
         "trials": trials,
     }
+    result["caution"] = _caution(result, exp)
+    if result["caution"]:
+        warnings.warn(result["caution"], Note, stacklevel=2)
     figs = [p for _, paths in _draw_calibration(plan, result, out).values() for p in paths]
     result["files"] = [CALIBRATION_FILE, TRIALS_FILE, "index.html", *figs]
     write_json(out / CALIBRATION_FILE, result)
@@ -953,6 +987,7 @@ of a trial's loss: {_num(n['loss'], 2)}; the seeds' spread of y and v: {_num(
 Uncertainty: {e(result['uncertainty_method'])}{e(' (' + result['uncertainty_reason'] + ')'
                                                 if result['uncertainty_reason'] else '')};
 best point from {e(result['best_from'])}.</p>
+{f"<p><b>Caution:</b> {e(result['caution'])}.</p>" if result.get('caution') else ''}
 <p class=muted>Loss: {e(result['loss']['formula'])}, over {result['loss']['window_s'][0]:g}&ndash;
 {result['loss']['window_s'][1]:g} s ({result['loss']['samples']} samples), weighted by
 {e(result['loss']['weighting'])}.</p>

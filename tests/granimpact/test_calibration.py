@@ -359,3 +359,17 @@ def test_the_tracking_errors_weight_the_loss(drops, tmp_path):
     rows = d.set_index("y_m").loc[exp["y"]]
     np.testing.assert_allclose(exp["sy"], rows["y_err_m"].to_numpy())
     np.testing.assert_allclose(exp["sv"], rows["v_err_m_s"].to_numpy())
+
+
+def test_a_spread_beyond_the_errors_is_said(calibrated):
+    """Where the seeds' spread is several times the experiment's errors the intervals may
+    be too narrow (measured on the paper's bed: docs/calibration.md), and the calibration
+    says so; weighted by the data's scales, the tiny calibration has nothing to say."""
+    _, result = calibrated
+    assert result["caution"] == ""
+    noise = {"y_spread_m": 2e-3, "v_spread_m_s": 3e-2}
+    exp = {"sy": np.full(5, 5e-4), "sv": np.full(5, 2.5e-3)}
+    said = K._caution({"noise": noise, "setup": {"seeds": [0, 1]}}, exp)
+    assert "4.0 and 12.0 times" in said and "2 seed(s)" in said
+    exp = {"sy": np.full(5, 2e-3), "sv": np.full(5, 3e-2)}
+    assert K._caution({"noise": noise, "setup": {"seeds": [0, 1]}}, exp) == ""
