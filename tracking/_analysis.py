@@ -266,7 +266,9 @@ def analyse(tracker, source, opts, fps, fps_source, name, warn):
         warn.append(f"{name}: among the grains the disk's area radius is {abs(shift):.2f} px "
                     f"{'larger' if shift > 0 else 'smaller'} than in the free fall: part of "
                     "what surrounds it is read as the disk's edge (or the reverse) on some "
-                    f"side, which can move the centre by up to {2 * abs(shift):.2f} px there")
+                    "side; the centre is held to the circle the other directions agree on "
+                    "where they are enough, but where they are not it can move by up to "
+                    f"{2 * abs(shift):.2f} px there")
     if not checks["v0"]["passed"]:
         surface_said = (f"mostly the surface row's {surf_err:.2f} px (a slow drop reaches "
                         "the bed slowly, so the row's error moves the impact, and v0, the "
