@@ -316,7 +316,7 @@ def _caution(result: dict, exp: dict) -> str:
     calibration never runs) can sit farther from the seeds' mean than the trials'
     seed-to-seed noise, from which the intervals come, allows. On three known points of
     the paper's bed (docs/calibration.md) that was so for 3 of the 6 known values, at
-    spreads 4 and 13 times the tracking's errors with two seeds.
+    spreads 3.4-3.7 and 13-14 times the tracking's errors with two seeds.
     """
     n = result["noise"]
     if n["y_spread_m"] is None or n["v_spread_m_s"] is None:

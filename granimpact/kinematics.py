@@ -32,6 +32,7 @@ impact or a gap.
 
 from __future__ import annotations
 
+import functools
 import math
 import warnings
 from dataclasses import dataclass, field
@@ -306,18 +307,21 @@ def savgol_velocity_errors(t_s, y_m, y_noise_m, *, window, split_at=0.0, polyord
         h = win // 2
         seg = var[s:e]
         n = e - s
-        # interior: the centred coefficients (savgol_coeffs is in convolution order)
-        c2 = savgol_coeffs(win, polyorder, deriv=1, delta=dt) ** 2
-        interior = np.convolve(seg, c2[::-1], mode="valid")
-        out[s + h:e - h] = np.sqrt(interior)
+        c2 = _velocity_coeffs_squared(win, polyorder, dt)
+        # interior: the centred coefficients, slid along the run
+        out[s + h:e - h] = np.sqrt(np.convolve(seg, c2[h][::-1], mode="valid"))
         # the ends: the first and last windows' polynomial evaluated off-centre
-        for k in range(h):
-            ck = savgol_coeffs(win, polyorder, deriv=1, delta=dt, pos=k, use="dot") ** 2
-            out[s + k] = math.sqrt(float(ck @ seg[:win]))
-            ce = savgol_coeffs(win, polyorder, deriv=1, delta=dt, pos=win - 1 - k,
-                               use="dot") ** 2
-            out[s + n - 1 - k] = math.sqrt(float(ce @ seg[n - win:]))
+        out[s:s + h] = np.sqrt(c2[:h] @ seg[:win])
+        out[e - h:e] = np.sqrt(c2[win - h:] @ seg[n - win:])
     return out
+
+
+@functools.lru_cache(maxsize=32)
+def _velocity_coeffs_squared(win, polyorder, dt):
+    """Squared Savitzky-Golay first-derivative coefficients, one row per position in the
+    window (row p: the value at sample p of the window, in dot-product order)."""
+    return np.array([savgol_coeffs(win, polyorder, deriv=1, delta=dt, pos=p, use="dot")
+                     for p in range(win)]) ** 2
 
 
 def _savgol_runs(t, y, window, split_at, polyorder):

@@ -293,7 +293,7 @@ def analyse(tracker, source, opts, fps, fps_source, name, warn):
     y_m = np.where(located, (bottom - surface_v) * mpp, np.nan)
     window = opts.savgol_window or default_savgol_window(fps)
     vel, acc = savgol_derivatives(t, y_m, window=window, split_at=0.0)
-    errors = _depth_errors(frames, v, ff, k0, np.isin(flags, ("ok", "low_contrast")), surf_err)
+    errors = _depth_errors(frames, v, ff, k0, np.isin(flags, ("ok", "low_contrast")))
     noise_m = np.where(t < 0, errors["centre_free_fall_px"],
                        errors["centre_after_impact_px"]) * mpp
     y_err = np.where(located, np.sqrt(noise_m**2 + (surf_err * mpp) ** 2
@@ -343,7 +343,7 @@ _ERRORS_SAID = (
     "bias of the centre among the grains (the area check's) is not in them.")
 
 
-def _depth_errors(frames, along, ff, k0, usable, surf_err):
+def _depth_errors(frames, along, ff, k0, usable):
     """The centre's frame-to-frame error along gravity, px, before and after impact.
 
     Before impact: the RMS residual of the free fall's fit (g known, two parameters),
@@ -357,8 +357,7 @@ def _depth_errors(frames, along, ff, k0, usable, surf_err):
     use = usable & (frames > k0 + 2)
     res = _scatter(frames, np.where(np.isfinite(along), 0.0, np.nan), along, use)
     after = res / math.sqrt(1.0 - savgol_coeffs(9, 2)[4]) if np.isfinite(res) else before
-    return {"centre_free_fall_px": before, "centre_after_impact_px": float(after),
-            "surface_px": surf_err}
+    return {"centre_free_fall_px": before, "centre_after_impact_px": float(after)}
 
 
 def _ranges(frames) -> str:
