@@ -137,7 +137,8 @@ def _register_simulate(sub) -> None:
                           "(trajectory, snapshots, projectile contacts).")
     add_options(p, simulate.run_drop, "--v0", "--out", "--preset", "--duration", "--dt",
                 "--seed", "--snapshots", "--contact-windows", "--record-interval",
-                "--damping", "--tangential", "--bed", "--frames", "--no-progress", "--json",
+                "--damping", "--tangential", "--v0-at", "--bed", "--frames", "--no-progress",
+                "--json",
                 required=("--out",), helps={"--out": "run folder to write"})
     add_options(p, simulate.run_drop, *_CONTACT, group="contact parameters (default: the "
                 "preset's, the paper's for every preset)")
@@ -365,10 +366,13 @@ def _calibrate(args) -> int:
         + (f" +- {r['uncertainty'][k]['sigma']:.2g}" if r["uncertainty"][k]["sigma"] else "")
         for k in r["fitted"])
     n = sum(t["kind"] == "search" for t in r["trials"])
+    e = r["loss"].get("expected") or {}
+    fits = (f" (a fit within the errors gives {e['mean']:g} +- {e['sd']:.2g})"
+            if e.get("sd") else "")
     return _done(args, f"wrote {args.out}/calibration.json: {fitted} ({r['uncertainty_method']}"
-                       f"), loss {r['loss_at_best']:.3g} at the best point, seed noise "
-                       f"{r['noise']['loss'] or float('nan'):.2g}, {n} trial(s); report "
-                       f"{args.out}/index.html",
+                       f", one sigma), loss {r['loss_at_best']:.3g} at the best point{fits}, "
+                       f"seed noise {r['noise']['loss'] or float('nan'):.2g}, {n} trial(s); "
+                       f"report {args.out}/index.html",
                  {"out": args.out, "parameters": r["parameters"],
                   "uncertainty": r["uncertainty"], "loss_at_best": r["loss_at_best"],
                   "noise": r["noise"]["loss"], "trials": n})

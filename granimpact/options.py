@@ -178,6 +178,9 @@ VOCABULARY: dict[str, Option] = _opts(
     Option("--tangential", "tangential", "tangential law of the run: viscous (the paper's "
            "Eq. 1) or spring (Cundall-Strack, static friction); default the preset's", str,
            choices=("viscous", "spring")),
+    Option("--v0-at", "v0_at", "where the projectile moves at --v0: at its first contact "
+           "with a grain (default) or at the bed's mean surface, as the tracker measures "
+           "v0 (a tracked drop's)", str, choices=("contact", "surface")),
     Option("--bed", "bed", "a prepared bed NPZ to use instead of the preset's", str,
            metavar="NPZ"),
     Option("--frames", "frame_interval_s", "keep every grain's position at this interval, s, "

@@ -74,8 +74,9 @@ def report(experiments, *, out, sim=(), simulate: bool = False, preset: str = "p
         experiments = compare.load_inputs(experiments, units=options.pop("units", None),
                                           v0_m_s=options.pop("v0_m_s", None))
         for r in experiments:
+            # v0 where the experiment's holds: a tracked drop's at the mean surface
             run = _simulate.run_drop(r.v0_m_s, out=out / "simulations" / r.name, preset=preset,
-                                     seed=seed, duration_s=duration_s,
+                                     seed=seed, duration_s=duration_s, v0_at=r.trajectory.v0_at,
                                      snapshot_times_s=snapshot_times_s, progress=progress)
             sims.append(run.path)
     return compare.write_report(experiments, sim=sims, out=out, progress=progress, **options)

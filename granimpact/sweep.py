@@ -266,13 +266,16 @@ def run_config(v0_m_s: float, seed: int, *, preset="paper",
                snapshot_times_s=C.SNAPSHOT_TIMES_S, contact_windows_s=(C.FORCE_WINDOW_S,),
                k_N_per_m: float | None = None, gamma_n_per_s: float | None = None,
                gamma_s_per_s: float | None = None, mu: float | None = None,
-               damping: str | None = None, tangential: str | None = None) -> dict:
+               damping: str | None = None, tangential: str | None = None,
+               v0_at: str = "contact") -> dict:
     """One run of a sweep as a plain dict: what a task carries to a worker.
 
     The keywords are :func:`simulate.run_drop`'s; ``preset`` is a name, a
     :class:`simulate.Preset` or its dict (a lab's own bed travels whole in the
     configuration). Snapshot times and contact windows beyond ``duration_s``
-    are left out. The configuration is checked here (it builds the run's
+    are left out. ``v0_at="surface"`` (:class:`simulate.DropConfig`) runs a drop
+    matched to a tracked one, whose v0 holds at the mean surface. The configuration
+    is checked here (it builds the run's
     :class:`simulate.DropConfig` and contact model), so a bad value is
     reported before anything is submitted.
 
@@ -296,7 +299,7 @@ def run_config(v0_m_s: float, seed: int, *, preset="paper",
     wins = tuple((float(a), float(b)) for a, b in contact_windows_s if float(a) < duration)
     drop = simulate.DropConfig(v0_m_s=v0_m_s, duration_s=duration, dt_s=dt_s,
                                record_interval_s=record_interval_s, snapshot_times_s=snaps,
-                               contact_windows_s=wins)
+                               contact_windows_s=wins, v0_at=v0_at)
     m_min = min(m for m, n in ((pre.bed.m_small_kg, pre.bed.n_small),
                                (pre.bed.m_large_kg, pre.bed.n_large)) if n)
     check_dt(drop.dt_s, model, m_min)
@@ -309,6 +312,7 @@ def run_config(v0_m_s: float, seed: int, *, preset="paper",
         "contact_windows_s": [list(w) for w in drop.contact_windows_s],
         **{k: (None if v is None else float(getattr(model, k))) for k, v in contact.items()},
         **laws,  # only when given: the keys of runs with the preset's laws stay as they were
+        **({"v0_at": drop.v0_at} if drop.v0_at != "contact" else {}),  # so too for v0's
     }
 
 

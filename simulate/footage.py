@@ -93,7 +93,8 @@ def render_footage(run, out, *, px_per_cm: float = 12.0, pre_impact_s: float = 0
     # the recording's rate (1 / dt is 1999.99... at 2000 fps in floating point)
     fps = float(np.round(1.0 / dt, 3))
     g = float(meta["g_m_s2"])
-    v0 = float(meta["v0_m_s"])
+    # the speed at first contact (t = 0); a run made with v0 at the surface states both
+    v0 = float(meta.get("v_contact_m_s", meta["v0_m_s"]))
     # the recording starts at impact; prepend the free fall on the analytic parabola
     i0 = int(np.argmin(np.abs(t)))
     n_pre = int(round(pre_impact_s / dt))
@@ -149,7 +150,9 @@ def render_footage(run, out, *, px_per_cm: float = 12.0, pre_impact_s: float = 0
                 bar.close()
     write_json(out.with_suffix(".json"), {
         "fps": fps, "px_per_cm": px_per_cm, "surface_y_px": (top - surface) * scale,
-        "impact_frame": n_pre, "v0_m_s": v0, "diameter_m": 2 * rp,
+        "impact_frame": n_pre, "v0_m_s": float(meta["v0_m_s"]),
+        "v0_at": meta.get("v0_at", "contact"), "v_contact_m_s": v0,
+        "v_surface_m_s": meta.get("v_surface_m_s"), "diameter_m": 2 * rp,
         "truth": {"frame": [t_[0] for t_ in truth], "t_s": [t_[1] for t_ in truth],
                   "x_px": [t_[2] for t_ in truth], "y_px": [t_[3] for t_ in truth]},
         "run": str(run.path) if run.path else None,

@@ -9,6 +9,7 @@ force over chosen windows, and bed snapshots at chosen times.
 
 from __future__ import annotations
 
+import math
 import os
 import sys
 import time
@@ -27,6 +28,9 @@ from simulate.bed import Bed, check_bed, prepare_bed
 from simulate.config import Preset, _check, get_preset
 from simulate.simulation import CONTACT_COLUMNS, PARALLEL_MIN_BODIES, Simulation, check_dt
 
+V0_AT = ("contact", "surface")
+"""Where a drop's v0 holds: its first contact, or its free fall's mean-surface crossing."""
+
 
 @dataclass(frozen=True)
 class DropConfig:
@@ -35,7 +39,7 @@ class DropConfig:
     Parameters
     ----------
     v0_m_s : float
-        Impact speed at first contact, m/s, downward (>= 0).
+        Impact speed, m/s, downward (>= 0), where ``v0_at`` says.
     duration_s : float
         Simulated time after impact, s.
     dt_s : float
@@ -54,10 +58,22 @@ class DropConfig:
         Keep every grain's position every this many seconds, for footage
         (:func:`simulate.footage.render_footage`); 0: none.
     lead_time_s : float
-        Free fall from release to first contact, s. Short, because the bed
+        Free fall from release to first contact, s, or from where the
+        projectile's bottom crosses the mean surface where the first contact
+        lies below it (so that the record holds that crossing). Short, because the bed
         at rest still creeps at millimetres per second (see
         :class:`SettleConfig`): over 20 us a grain moves a few hundredths of
         a micrometre, so the first contact happens within one step of t = 0.
+    v0_at : {"contact", "surface"}
+        Where the projectile moves at ``v0_m_s``: at its first contact with
+        a grain (``"contact"``, the simulator's own definition), or where its
+        free fall would bring its bottom to the bed's mean surface
+        (``"surface"``: what :mod:`tracking` measures, the free-fall fit's
+        speed at the surface crossing). A rough bed's highest grain under the
+        projectile stands about a millimetre above the mean surface, so the
+        two differ by g times 1-3 ms; the contact speed is then
+        ``sqrt(v0^2 - 2 g h)``, h the height of the first contact's bottom
+        above the mean surface.
     """
 
     v0_m_s: float
@@ -69,8 +85,13 @@ class DropConfig:
     skin_m: float = C.SKIN_M
     frame_interval_s: float = 0.0
     lead_time_s: float = 2e-5
+    v0_at: str = "contact"
 
     def __post_init__(self):
+        if self.v0_at not in V0_AT:
+            raise InputError(f"`v0_at` = {self.v0_at!r}: give one of {', '.join(V0_AT)} "
+                             "(where the projectile moves at v0; tracked drops are "
+                             "'surface').")
         _check(self, "v0_m_s", V.positive, "Give the downward impact speed in m/s; the "
                "paper's runs use 1 to 4 m/s.", allow_zero=True)
         _check(self, "duration_s", V.positive, "Give the simulated time after impact in s.")
@@ -130,8 +151,14 @@ class DropConfig:
         return int(round(t_s / self.dt_s))
 
 
-def _projectile_start(bed: Bed, preset: Preset, drop: DropConfig):
-    """Centre x, release height and speed so that contact is at t = 0 with v0."""
+def first_contact(bed: Bed, preset: Preset) -> tuple[float, float]:
+    """Where the projectile, centred over the bed and falling straight, first touches it.
+
+    Returns
+    -------
+    (float, float)
+        Its centre's x and height at that moment, m.
+    """
     radius = preset.projectile.radius_m
     xp = 0.5 * bed.config.width_m
     dx = bed.x_m - xp
@@ -139,10 +166,51 @@ def _projectile_start(bed: Bed, preset: Preset, drop: DropConfig):
     under = np.abs(dx) < reach
     if not np.any(under):
         raise InputError("no grain lies under the projectile; the bed is empty in the middle.")
-    y_touch = float(np.max(bed.y_m[under] + np.sqrt(reach[under] ** 2 - dx[under] ** 2)))
+    return xp, float(np.max(bed.y_m[under] + np.sqrt(reach[under] ** 2 - dx[under] ** 2)))
+
+
+def contact_speeds(bed: Bed, preset: Preset, v0_m_s: float, v0_at: str = "contact"):
+    """The projectile's speed at first contact and at the mean surface, m/s.
+
+    The free fall links them: ``v_surface^2 = v_contact^2 + 2 g h``, h the height of
+    the projectile's bottom at first contact above the mean surface (negative where
+    the grains under it lie below the mean). ``v0_m_s`` is the one ``v0_at`` names.
+
+    Returns
+    -------
+    (float, float, float)
+        ``v_contact``, ``v_surface`` and h (m).
+
+    Raises
+    ------
+    InputError
+        For a surface speed too slow to reach a first contact above the surface.
+    """
+    _, y_touch = first_contact(bed, preset)
+    h = y_touch - preset.projectile.radius_m - bed.surface_y_m
     g = bed.config.g_m_s2
-    v0 = float(drop.v0_m_s)
+    v0 = float(v0_m_s)
+    if v0_at == "contact":
+        return v0, math.sqrt(v0 * v0 + 2 * g * h) if v0 * v0 + 2 * g * h > 0 else 0.0, h
+    sq = v0 * v0 - 2 * g * h
+    if sq < 0:
+        raise InputError(f"v0 = {v0:g} m/s at the mean surface: the free fall would not "
+                         f"reach the grain {h * 1e3:.3g} mm above it that the projectile "
+                         "touches first; give a larger v0, or v0 at first contact.")
+    return math.sqrt(sq), v0, h
+
+
+def _projectile_start(bed: Bed, preset: Preset, drop: DropConfig):
+    """Centre x, release height and speed so that contact is at t = 0 at the contact
+    speed (``drop.v0_m_s`` itself, or the one that gives it at the mean surface)."""
+    xp, y_touch = first_contact(bed, preset)
+    g = bed.config.g_m_s2
+    v0, _, h = contact_speeds(bed, preset, drop.v0_m_s, drop.v0_at)
     n_lead = int(round(drop.lead_time_s / drop.dt_s))
+    if h < 0 and v0 > 0:  # the first contact lies below the mean surface: start above it,
+        # so that the record holds the surface crossing the trajectories are put on
+        below = (v0 - math.sqrt(max(v0 * v0 + 2 * g * h, 0.0))) / g if g > 0 else -h / v0
+        n_lead += int(math.ceil(below / drop.dt_s))
     if g > 0 and v0 < g * n_lead * drop.dt_s:
         n_lead = int(v0 / (g * drop.dt_s))
     if v0 == 0:
@@ -161,13 +229,15 @@ def run_drop(v0_m_s: float, *, out=None, preset: str | Preset = "paper",
              k_N_per_m: float | None = None, gamma_n_per_s: float | None = None,
              gamma_s_per_s: float | None = None, mu: float | None = None,
              bed: Bed | str | os.PathLike | None = None,
-             frame_interval_s: float = 0.0, progress: bool = True, cache: bool = True) -> Run:
+             frame_interval_s: float = 0.0, v0_at: str = "contact", progress: bool = True,
+             cache: bool = True) -> Run:
     """Drop the projectile into a prepared bed and record the run.
 
     Parameters
     ----------
     v0_m_s : float
-        Impact speed, m/s, downward.
+        Impact speed, m/s, downward: at first contact, or at the mean surface
+        (``v0_at``).
     out : path, optional
         Run folder to write (``trajectory.csv``, ``trajectory.json``,
         ``snapshots/``, ``projectile_contacts.csv``; docs/formats.md). It is
@@ -207,6 +277,10 @@ def run_drop(v0_m_s: float, *, out=None, preset: str | Preset = "paper",
     frame_interval_s : float
         Keep every grain's position at this interval for footage
         (``frames.npz``); 0 (default) for none.
+    v0_at : {"contact", "surface"}
+        Where the projectile moves at ``v0_m_s`` (:class:`DropConfig`):
+        ``"surface"`` for a drop matched to a tracked one, whose v0 is the
+        free fall's speed at the mean surface.
     progress : bool
         Show a progress bar with simulated time and ETA.
     cache : bool
@@ -256,7 +330,8 @@ def run_drop(v0_m_s: float, *, out=None, preset: str | Preset = "paper",
                                         "contact window")
     drop = DropConfig(v0_m_s=v0_m_s, duration_s=duration_s, dt_s=dt_s,
                       record_interval_s=record_interval_s, snapshot_times_s=snapshot_times_s,
-                      contact_windows_s=contact_windows_s, frame_interval_s=frame_interval_s)
+                      contact_windows_s=contact_windows_s, frame_interval_s=frame_interval_s,
+                      v0_at=v0_at)
     for note in (note_s, note_w):  # only for a run that will be made
         if note:
             warnings.warn(note, Note, stacklevel=2)
@@ -272,6 +347,7 @@ def run_drop(v0_m_s: float, *, out=None, preset: str | Preset = "paper",
     if bed.config.width_m != pre.bed.width_m:
         pre = replace(pre, bed=bed.config)
 
+    v_contact, v_surface, h_contact = contact_speeds(bed, pre, drop.v0_m_s, drop.v0_at)
     t_wall = time.perf_counter()
     xp, yp, v_release, n_lead = _projectile_start(bed, pre, drop)
     proj = pre.projectile
@@ -302,6 +378,10 @@ def run_drop(v0_m_s: float, *, out=None, preset: str | Preset = "paper",
     meta = {
         "source": "simulation",
         "v0_m_s": float(drop.v0_m_s),
+        "v0_at": drop.v0_at,
+        "v_contact_m_s": v_contact,
+        "v_surface_m_s": v_surface,
+        "first_contact_height_m": h_contact,
         "t_impact": "t = 0 at the projectile's first contact with a grain; released "
                     f"{n_lead * drop.dt_s:g} s before at {v_release:.6g} m/s",
         "seed": seed,

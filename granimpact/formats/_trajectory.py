@@ -108,6 +108,15 @@ class Trajectory:
     def v0_m_s(self) -> float:
         return float(self.meta["v0_m_s"])
 
+    @property
+    def v0_at(self) -> str:
+        """Where ``v0_m_s`` holds: ``"surface"`` for a tracked drop (the free fall's
+        speed at the mean surface) or a lab's own table, a simulated run's ``v0_at``
+        (``"contact"``, its first contact with a grain, unless it says otherwise)."""
+        if self.meta.get("source") == "simulation":
+            return str(self.meta.get("v0_at", "contact"))
+        return "surface"
+
     def write(self, path) -> tuple[Path, Path]:
         """Write ``PATH.csv`` and ``PATH.json`` atomically; see :func:`write_trajectory`."""
         return write_trajectory(path, self.data, self.meta)

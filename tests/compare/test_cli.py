@@ -136,9 +136,10 @@ def test_report_simulate_runs_a_matching_simulation(exp_trajs, tmp_path, main, m
     calls = []
 
     @functools.wraps(simulate.run_drop)  # the same signature, for the command line
-    def run_drop(v0_m_s, *, out, preset, duration_s, seed, snapshot_times_s, progress):
+    def run_drop(v0_m_s, *, out, preset, duration_s, seed, snapshot_times_s, progress,
+                 v0_at):
         calls.append({"v0_m_s": v0_m_s, "preset": preset, "duration_s": duration_s,
-                      "seed": seed, "snapshot_times_s": snapshot_times_s})
+                      "seed": seed, "snapshot_times_s": snapshot_times_s, "v0_at": v0_at})
         path = write_synthetic_run(out, v0_m_s, snapshot_times_s=snapshot_times_s, seed=seed,
                                    n_in=300, t_end_s=duration_s)
         return read_run(path)
@@ -149,8 +150,10 @@ def test_report_simulate_runs_a_matching_simulation(exp_trajs, tmp_path, main, m
                "small", "--seed", "3", "--duration", "0.22", "--no-force-laws",
                "--no-progress"])
     assert rc == 0
+    # at the tracked v0, which holds where the free fall reaches the mean surface
     assert calls == [{"v0_m_s": pytest.approx(1.12), "preset": "small", "duration_s": 0.22,
-                      "seed": 3, "snapshot_times_s": C.RUN_SNAPSHOT_TIMES_S}]
+                      "seed": 3, "snapshot_times_s": C.RUN_SNAPSHOT_TIMES_S,
+                      "v0_at": "surface"}]
     s = json.loads((out / "summary.json").read_text())
     sources = sorted(r["source"] for r in s["runs"])
     assert sources == ["simulation", "tracking"]

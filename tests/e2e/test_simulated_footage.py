@@ -49,8 +49,14 @@ def test_tracker_recovers_the_simulated_path(film):
     assert abs(meta["impact_frame"] - (k0 + x)) < 0.5 + 3 * meta["impact_frame_err"]
     assert meta["v0_m_s"] == pytest.approx(v_true, abs=3 * meta["v0_err_m_s"] + 0.01 * v_true)
     # and the speed at first contact is the simulation's v0
+    assert truth["v0_at"] == "contact" and truth["v_contact_m_s"] == truth["v0_m_s"]
     assert c1 * truth["fps"] / (truth["px_per_cm"] * 100) == pytest.approx(truth["v0_m_s"],
                                                                         rel=1e-3)
+    # what the tracker measures is the speed at the mean surface the simulator states
+    # (its surface line is the simulator's mean surface to a fraction of a pixel)
+    assert truth["v_surface_m_s"] > truth["v0_m_s"]
+    assert meta["v0_m_s"] == pytest.approx(truth["v_surface_m_s"],
+                                           abs=3 * meta["v0_err_m_s"] + 0.005 * v_true)
 
 
 def test_granimpact_track_reads_granimpact_footage(film, tmp_path, capsys):

@@ -139,7 +139,8 @@ CONFIGS = [
     (BedConfig, {}, (), ()),
     (ProjectileConfig, {}, (), ()),
     (SettleConfig, {}, (), ("tangential",)),
-    (DropConfig, {"v0_m_s": 1.0}, ("v0_m_s", "snapshot_times_s", "contact_windows_s"), ()),
+    (DropConfig, {"v0_m_s": 1.0}, ("v0_m_s", "snapshot_times_s", "contact_windows_s"),
+     ("v0_at",)),
 ]
 
 
@@ -188,7 +189,7 @@ def test_engine_and_runs_reject_a_string_for_a_number(tmp_path):
     for name in _numeric(run_drop, extra=("v0_m_s", "snapshot_times_s", "contact_windows_s",
                                           "k_N_per_m", "gamma_n_per_s", "gamma_s_per_s", "mu"),
                          other=("out", "preset", "damping", "tangential", "bed", "progress",
-                                "cache")):
+                                "cache", "v0_at")):
         args = {"v0_m_s": 1.0, "preset": "tiny", "progress": False}
         _rejects(run_drop, name, **{**args, name: _bad(name)})
     for name in _numeric(bench, extra=("threads", "grains"), other=("preset",)):

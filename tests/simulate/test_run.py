@@ -8,6 +8,7 @@ import pandas as pd
 import pytest
 
 import simulate.simulation as simmod
+from granimpact.errors import InputError
 from granimpact.formats import read_run, read_trajectory
 from simulate import Simulation, run_drop
 
@@ -54,6 +55,73 @@ def test_impact_is_at_t0_with_v0(run):
     # the bed stops the projectile: it decelerates and slows down
     assert after.v_m_s.iloc[-1] < 0.5 * V0
     assert np.mean(after.F_N[after.t_s < 0.01]) > 0
+
+
+@pytest.mark.parametrize("v0", [0.6, 2.0])
+def test_v0_at_the_surface_is_the_free_falls_speed_at_the_mean_surface(v0):
+    """A drop matched to a tracked one: v0 holds where the free fall would bring the
+    projectile's bottom to the mean surface, as the tracker measures it."""
+    contact = run_drop(v0, preset="tiny", duration_s=0.002, snapshot_times_s=(),
+                       contact_windows_s=(), progress=False)
+    run = run_drop(v0, preset="tiny", duration_s=0.002, snapshot_times_s=(),
+                   contact_windows_s=(), progress=False, v0_at="surface")
+    m, d = run.meta, run.trajectory.data
+    g = m["g_m_s2"]
+    assert m["v0_at"] == "surface" and m["v0_m_s"] == v0 and m["v_surface_m_s"] == v0
+    at0 = d.loc[np.argmin(np.abs(d.t_s))]
+    before, after = d[d.t_s < 0], d[d.t_s > 0]
+    # the first contact is at t = 0, at the height the geometry gave
+    assert np.all(before.F_N == 0) and after.n_contacts.iloc[0] > 0
+    assert -at0.y_m == pytest.approx(m["first_contact_height_m"], abs=1e-6)
+    assert at0.v_m_s == pytest.approx(m["v_contact_m_s"], rel=1e-4)
+    # the free fall from the last sample before contact, carried on to y = 0 as if
+    # the bed were not there, reaches it at v0 (the tiny bed's top grain stands
+    # millimetres above its mean surface: a difference of several per mille at 0.6 m/s)
+    y1, v1 = before.y_m.iloc[-1], before.v_m_s.iloc[-1]
+    assert y1 < 0 and np.sqrt(v1 ** 2 - 2 * g * y1) == pytest.approx(v0, rel=1e-6)
+    assert abs(m["v_contact_m_s"] - v0) > 1e-3
+    # the default, v0 at first contact, states the same link the other way round
+    cm = contact.meta
+    assert cm["v0_at"] == "contact" and cm["v_contact_m_s"] == v0
+    assert cm["v_surface_m_s"] ** 2 == pytest.approx(v0 ** 2 + 2 * g * cm[
+        "first_contact_height_m"], rel=1e-12)
+
+
+def test_first_contact_below_the_mean_surface_keeps_the_crossing_in_the_record():
+    """Over a dip the first contact lies below the mean surface: the release starts
+    above it, so the surface clock is measured, not left at first contact."""
+    import dataclasses
+
+    from granimpact.formats import surface_crossing_s
+    from simulate import get_preset, prepare_bed
+
+    pre = get_preset("tiny")
+    bed = prepare_bed(pre.bed, model=pre.model, settle_cfg=pre.settle, seed=0,
+                      progress=False)
+    xc, rp, s = 0.5 * bed.config.width_m, pre.projectile.radius_m, bed.surface_y_m
+    # take away the grains under the projectile that reach within 1 mm of the surface
+    keep = ~((np.abs(bed.x_m - xc) < rp + bed.r_m) & (bed.y_m + bed.r_m > s - 1e-3))
+    dip = dataclasses.replace(bed, **{k: getattr(bed, k)[keep]
+                                      for k in ("x_m", "y_m", "r_m", "m_kg")})
+    v0 = 1.5
+    run = run_drop(v0, preset=pre, bed=dip, duration_s=0.004, snapshot_times_s=(),
+                   contact_windows_s=(), progress=False, v0_at="surface")
+    m, d = run.meta, run.trajectory.data
+    assert m["first_contact_height_m"] < -5e-4
+    t_cross, why = surface_crossing_s(d)
+    assert np.isfinite(t_cross) and t_cross < 0, why
+    # crossing the mean surface at v0 (free fall: the bed is reached later)
+    assert np.interp(t_cross, d.t_s, d.v_m_s) == pytest.approx(v0, rel=1e-4)
+    assert np.all(d.F_N[d.t_s < 0] == 0) and d.n_contacts[d.t_s > 0].iloc[0] > 0
+
+
+def test_v0_at_is_checked():
+    with pytest.raises(InputError, match="v0_at"):
+        run_drop(1.0, preset="tiny", duration_s=0.002, progress=False, v0_at="bottom")
+    # too slow at the surface to reach the grain standing above it
+    with pytest.raises(InputError, match="would not reach the grain"):
+        run_drop(0.05, preset="tiny", duration_s=0.002, progress=False, v0_at="surface",
+                 snapshot_times_s=(), contact_windows_s=())
 
 
 def test_contact_forces_add_up_to_the_drag(run):
