@@ -143,12 +143,26 @@ def identify(out: Path, *, preset: str, budget: int, seeds: int, v0: float, wind
     _say(t0, f"CPU: {_cpu()}")
     rows = []
     for i, point in enumerate(POINTS[:points]):
-        run = simulate.run_drop(v0, preset=preset, duration_s=duration, dt_s=dt,
-                                seed=EXPERIMENT_SEED, snapshot_times_s=(),
-                                contact_windows_s=(), progress=False,
-                                frame_interval_s=1e-3 if footage else 0.0, **point)
+        # the experiment: simulated at the known point (v0 at first contact), filmed and
+        # tracked once; a run again finds it (``point.json`` says what it was made of)
+        made = {"point": point, "v0_m_s": v0, "v0_at": "contact", "preset": preset,
+                "seed": EXPERIMENT_SEED, "duration_s": duration, "dt_s": dt,
+                "footage_px_per_cm": footage}
+        mark = out / f"point{i}" / "point.json"
+        tracked = out / f"point{i}" / "tracked" / "experiment.csv"
+        if footage and tracked.exists() and mark.exists() and json.loads(
+                mark.read_text()) == made:
+            _say(t0, f"point {i}: the experiment filmed and tracked before, {tracked}")
+            run = None
+        else:
+            run = simulate.run_drop(v0, preset=preset, duration_s=duration, dt_s=dt,
+                                    seed=EXPERIMENT_SEED, snapshot_times_s=(),
+                                    contact_windows_s=(), progress=False,
+                                    frame_interval_s=1e-3 if footage else 0.0, **point)
         if footage:
-            tracked = _filmed(run, footage, out / f"point{i}")
+            if run is not None:
+                tracked = _filmed(run, footage, out / f"point{i}")
+                mark.write_text(json.dumps(made))
             meta = json.loads(tracked.with_suffix(".json").read_text())
             _say(t0, f"filmed at {footage:g} px/cm and tracked: v0 {meta['v0_m_s']:.4f} m/s "
                      f"(true {v0}), g {meta['g_fit_m_s2']:.3f} m/s^2")
@@ -174,26 +188,35 @@ def identify(out: Path, *, preset: str, budget: int, seeds: int, v0: float, wind
                         workers=workers, progress=False)
         rows.append(_row(point, cal, t1))
         _say(t0, json.dumps(rows[-1]))
-    print("| truth mu, gamma_s | found mu (interval) | found gamma_s (interval) | "
-          "inside | loss at best / noise |")
+    print("| truth mu, gamma_s | found mu (1 sigma; 2 sigma) | found gamma_s (1 sigma; 2 sigma) "
+          "| inside 1 sigma | inside 2 sigma | loss at best / rise | paper's values' loss |")
+    yn = {True: "yes", False: "no"}
     for r in rows:
         m, g = r["mu"], r["gamma_s_per_s"]
         print(f"| {r['truth']['mu']:g}, {r['truth']['gamma_s_per_s']:.3g} | {m['found']:.3f} "
-              f"({m['interval'][0]:.3f}-{m['interval'][1]:.3f}) | {g['found']:.3g} "
-              f"({g['interval'][0]:.3g}-{g['interval'][1]:.3g}) | "
-              f"{'yes' if m['truth_inside'] else 'no'}, {'yes' if g['truth_inside'] else 'no'} "
-              f"| {r['loss_at_best']:.3g} / {r['noise']:.2g} |")
+              f"({m['interval'][0]:.3f}-{m['interval'][1]:.3f}; {m['interval_2sigma'][0]:.3f}-"
+              f"{m['interval_2sigma'][1]:.3f}) | {g['found']:.3g} ({g['interval'][0]:.3g}-"
+              f"{g['interval'][1]:.3g}; {g['interval_2sigma'][0]:.3g}-"
+              f"{g['interval_2sigma'][1]:.3g}) | {yn[m['truth_inside']]}, "
+              f"{yn[g['truth_inside']]} | {yn[m['truth_inside_2sigma']]}, "
+              f"{yn[g['truth_inside_2sigma']]} | {r['loss_at_best']:.3g} / {r['rise']:.2g} | "
+              f"{r['paper_loss']:.3g} |")
 
 
 def _row(point: dict, cal: dict, t1: float) -> dict:
+    first = cal["trials"][0]
     row = {"truth": point, "wall_s": round(time.perf_counter() - t1, 1),
            "method": cal["uncertainty_method"], "loss_at_best": cal["loss_at_best"],
-           "noise": cal["noise"]["loss"]}
+           "noise": cal["noise"]["loss"], "rise": cal["noise"]["rise"],
+           "realization": cal["noise"]["realization"], "caution": cal["caution"],
+           "paper_loss": first["loss"], "paper_params": first["params"]}
     for k, truth in point.items():
         u = cal["uncertainty"][k]
         lo, hi = u["interval"]
+        lo2, hi2 = u["interval_2sigma"]
         row[k] = {"found": cal["parameters"][k], "sigma": u["sigma"],
-                  "interval": [lo, hi], "truth_inside": bool(lo <= truth <= hi)}
+                  "interval": [lo, hi], "truth_inside": bool(lo <= truth <= hi),
+                  "interval_2sigma": [lo2, hi2], "truth_inside_2sigma": bool(lo2 <= truth <= hi2)}
     return row
 
 

@@ -25,20 +25,23 @@ How a calibration works (docs/calibration.md has the evidence):
       L = < ((y_sim - y_exp) / sigma_y)^2 > + < ((v_sim - v_exp) / sigma_v)^2 >
 
   with y_sim, v_sim the mean over the trial's seeds interpolated at the
-  experiment's samples, and sigma_y, sigma_v the tracking's errors when the file
-  has ``y_err_m`` / ``v_err_m_s`` columns (``granimpact track`` writes them; the
-  loss is then a reduced chi-squared), else the scales of the data (the
-  experiment's largest depth in the window, and v0: a lab's own table without
-  errors), and the loss is the mean squared relative misfit.
+  experiment's samples, and ``sigma^2 = e^2 + (1 + 1/S) s^2``: e the tracking's
+  errors (the file's ``y_err_m`` / ``v_err_m_s`` columns, which ``granimpact
+  track`` writes), s the bed's randomness (:func:`realization`: the spread
+  between bed seeds, measured once at the first trial's values on at least
+  :data:`REALIZATION_SEEDS` seeds), since the experiment is one realisation of
+  a random bed and a trial's mean another of S. A model that fits within both
+  gives L of about 2. A table without error columns is weighed by s alone.
 - **Noise.** Each trial's loss is also computed for each seed alone; the
   standard error of those, ``std / sqrt(seeds)``, is the seed-to-seed noise of
   the trial's loss. Its median over the trials is the calibration's noise level.
 - **Uncertainty.** A quadratic in the (log-scaled) parameters is fitted by
-  least squares to the best trials; the parameters whose predicted loss lies
-  within the noise level of its minimum are those these seeds cannot tell
-  apart: ``sigma_i = sqrt(2 noise (H^-1)_ii)``. Where the quadratic has no
-  minimum (too few trials, a flat or saddle surface), the range of the trials
-  within the noise of the best is reported instead, and the method says so.
+  least squares to the best trials; one standard deviation is where it has risen
+  from its minimum by ``rise = 1/n_eff_y + 1/n_eff_v + noise`` (the
+  experiment's realisation, n_eff the window's independent samples, and the
+  trials' noise): ``sigma_i = sqrt(2 rise (H^-1)_ii)``. Where the quadratic has
+  no minimum (too few trials, a flat or saddle surface), the range of the trials
+  within ``rise`` of the best is reported instead, and the method says so.
 - **The best point** is the quadratic's minimum when it lies inside the bounds,
   else the best trial; it is then run once more on the same seeds (the
   ``check`` trial), so the loss at the best point is measured, not inferred.
@@ -298,40 +301,59 @@ def _experiment(tracked, window_s, *, units=None, v0_m_s=None):
                      f"in the window, {sy[0] * 100:.3g} cm, and v0, {v0 * 100:.4g} cm/s")
     if not (np.all(sy > 0) and np.all(sv > 0)):
         raise InputError(f"{tracked}: y_err_m and v_err_m_s must be > 0 in the window.")
-    return {"t": t[ok], "y": y[ok], "v": v[ok], "sy": sy, "sv": sv, "v0": v0,
+    return {"t": t[ok], "y": y[ok], "v": v[ok], "sy": sy, "sv": sv, "sy_track": sy,
+            "sv_track": sv, "errors": weighted, "v0": v0, "v0_at": traj.v0_at,
             "meta": traj.meta, "weighting": weighting, "path": str(tracked),
             "name": traj.name}
 
 
-#: The seeds' spread, over the experiment's errors, beyond which the misfit is the bed's
-#: randomness more than the measurement's (and the intervals may not bound it).
-SPREAD_OVER_ERRORS = 2.0
+def _weighting(exp: dict, real: dict | None) -> str:
+    if real is None:
+        return exp["weighting"] + "; the bed's randomness not measured (its runs failed)"
+    spread = (f"the bed's randomness (the seeds' spread, {real['y_spread_m'] * 1e3:.3g} mm "
+              f"in y and {real['v_spread_m_s'] * 100:.3g} cm/s in v, measured on "
+              f"{real['measured_on']} seeds at the first trial's values)")
+    if exp["errors"]:
+        return f"{exp['weighting']} and {spread}, in quadrature"
+    return f"{spread} alone (the table has no y_err_m / v_err_m_s columns)"
+
+
+def _expected(real: dict | None) -> dict:
+    """The loss a model that fits within the weights' errors gives: 1 per term, with
+    the scatter of a chi-squared of ``n_eff`` independent samples per term."""
+    if not real:
+        return {"mean": 2.0, "sd": None}
+    return {"mean": 2.0, "sd": math.sqrt(2.0 / real["n_eff_y"] + 2.0 / real["n_eff_v"])}
+
+
+#: How many of the expected loss's standard deviations above its mean a loss at the best
+#: point says the model misses the drop (and the intervals understate).
+MISFIT_SD = 3.0
 
 
 def _caution(result: dict, exp: dict) -> str:
-    """A caution where the bed's randomness, not the measurement, sets the misfit; or ''.
+    """Why the intervals may be too narrow; or ''.
 
-    The loss weights the misfit by the experiment's errors; where the seeds' own spread
-    of y or v is several times those errors, the experiment (one realisation of a bed the
-    calibration never runs) can sit farther from the seeds' mean than the trials'
-    seed-to-seed noise, from which the intervals come, allows. On three known points of
-    the paper's bed (docs/calibration.md) that was so for 3 of the 6 known values, at
-    spreads 3.4-3.7 and 13-14 times the tracking's errors with two seeds.
+    Where the bed's randomness could not be measured it is not weighed: the
+    intervals hold the tracking's errors alone (on three known points of the paper's
+    bed that left 3 of 6 known values outside them, docs/calibration.md). With it
+    measured, a loss at the best point well above what a model fitting within the
+    errors gives (:data:`MISFIT_SD`) says the model misses the drop.
     """
-    n = result["noise"]
-    if n["y_spread_m"] is None or n["v_spread_m_s"] is None:
-        return ""
-    ry = n["y_spread_m"] / float(np.median(exp["sy"]))
-    rv = n["v_spread_m_s"] / float(np.median(exp["sv"]))
-    if max(ry, rv) <= SPREAD_OVER_ERRORS:
-        return ""
-    seeds = len(result["setup"]["seeds"])
-    return (f"the seeds' spread of y ({n['y_spread_m'] * 1e3:.2g} mm) and v "
-            f"({n['v_spread_m_s'] * 100:.2g} cm/s) is {ry:.1f} and {rv:.1f} times the "
-            "experiment's errors: the misfit is set by the bed's randomness more than by the "
-            f"measurement, and the intervals, from {seeds} seed(s), may be too narrow (on "
-            "known points of the paper's bed 3 of 6 values fell outside them); read them "
-            "as a lower bound, or calibrate with more --seeds")
+    real = result["noise"]["realization"]
+    if real is None:
+        return ("the bed's randomness could not be measured (its runs failed): it is not in "
+                "the loss's weights, so the intervals hold only the tracking's errors and may "
+                "be far too narrow (a drop is one realisation of a random bed)")
+    e = result["loss"]["expected"]
+    lim = e["mean"] + MISFIT_SD * e["sd"]
+    if result["loss_at_best"] is not None and result["loss_at_best"] > lim:
+        return (f"the loss at the best point, {result['loss_at_best']:.3g}, is above the "
+                f"{lim:.3g} that a model fitting within the tracking's errors and the bed's "
+                f"randomness would give ({e['mean']:g} + {MISFIT_SD:g} x {e['sd']:.2g}): the "
+                "model misses this drop beyond those, and the intervals do not hold that "
+                "misfit; look at the overlay")
+    return ""
 
 
 def _file_hash(path) -> str:
@@ -383,6 +405,90 @@ def trial_loss(exp: dict, folders) -> dict:
             "y_mean_m": ys.mean(0), "v_mean_m_s": vs.mean(0), "y_m": ys, "v_m_s": vs}
 
 
+# ------------------------------------------------------------------ the bed's randomness
+def _tau(dev: np.ndarray) -> float:
+    """Integrated autocorrelation time, in samples, of deviation curves (rows).
+
+    The autocorrelation is not centred (a deviation that persists over the window is
+    one number, not many) and summed while it stays positive (the initial positive
+    sequence); 1 for white noise, the curve's length for a constant offset.
+    """
+    c0 = float(np.sum(dev * dev))
+    if c0 <= 0:
+        return 1.0
+    tau = 1.0
+    for k in range(1, dev.shape[1]):
+        r = float(np.sum(dev[:, :-k] * dev[:, k:])) / c0
+        if r <= 0:
+            break
+        tau += 2.0 * r
+    return tau
+
+
+#: Bed seeds the bed's randomness is measured on, at least (the calibration's seeds and
+#: more, at the first trial's values): with two, the variance of a deviation that
+#: persists over the window rests on about one number.
+REALIZATION_SEEDS = 4
+
+
+def realization(exp: dict, runs: list, trial_seeds: int) -> dict | None:
+    """The bed's randomness, measured on runs: what the loss's weights add.
+
+    ``runs`` holds, per parameter set, its seeds' (y, v) at the experiment's
+    samples (arrays of shape (seeds, samples)). The experiment is one realisation
+    of a bed the calibration never runs, and a trial's mean another, of its
+    ``trial_seeds`` seeds: their difference scatters by ``s^2 (1 + 1/trial_seeds)``
+    beyond the tracking's errors, s^2 the variance between seeds (mean over the
+    window). Its integrated autocorrelation time over the samples (:func:`_tau`, on
+    the seeds' deviations from their mean) says how many independent samples the
+    window holds: ``n_eff = samples / tau``, with the tracking's white errors
+    shortening tau in proportion to their share of the variance.
+
+    Returns
+    -------
+    dict or None
+        ``y_spread_m``, ``v_spread_m_s`` (s of y and v), ``seeds`` (the trials'),
+        ``measured_on`` (seeds per set) and ``sets``, ``tau_y``, ``tau_v``
+        (samples), ``n_eff_y``, ``n_eff_v`` and ``delta`` (``1/n_eff_y +
+        1/n_eff_v``, the rise of the loss one standard deviation from its minimum;
+        the sum, not ``2 / (n_eff_y + n_eff_v)``, because v's deviation is y's
+        derivative: tests/granimpact/test_calibration.py measures the coverage);
+        None with fewer than two seeds.
+    """
+    runs = [(ys, vs) for ys, vs in runs if len(ys) > 1]
+    if not runs:
+        return None
+    k = 1.0 + 1.0 / trial_seeds
+    s2y = float(np.mean([np.mean(ys.var(0, ddof=1)) for ys, _ in runs]))
+    s2v = float(np.mean([np.mean(vs.var(0, ddof=1)) for _, vs in runs]))
+    n = len(exp["t"])
+    out = {"y_spread_m": math.sqrt(s2y), "v_spread_m_s": math.sqrt(s2v),
+           "seeds": int(trial_seeds), "measured_on": len(runs[0][0]), "sets": len(runs),
+           "samples": n}
+    for q, s2, track in (("y", s2y, exp["sy_track"]), ("v", s2v, exp["sv_track"])):
+        dev = np.concatenate([(a - a.mean(0)) for a in
+                              (ys if q == "y" else vs for ys, vs in runs)])
+        tau = _tau(dev)
+        t2 = float(np.mean(track ** 2)) if exp["errors"] else 0.0  # no errors: none known
+        share = k * s2 / (k * s2 + t2) if k * s2 + t2 > 0 else 0.0
+        out[f"tau_{q}"] = 1.0 + share * (tau - 1.0)
+        out[f"n_eff_{q}"] = n / out[f"tau_{q}"]
+    out["delta"] = 1.0 / out["n_eff_y"] + 1.0 / out["n_eff_v"]
+    return out
+
+
+def weigh(exp: dict, real: dict | None) -> dict:
+    """The experiment with the loss's weights: the tracking's errors and, where
+    measured, the bed's randomness (:func:`realization`) added in quadrature."""
+    if not real:
+        return dict(exp, sy=exp["sy_track"], sv=exp["sv_track"])
+    k = 1.0 + 1.0 / real["seeds"]
+    ty, tv = (exp["sy_track"], exp["sv_track"]) if exp["errors"] else (0.0, 0.0)
+    ones = np.ones_like(exp["t"])
+    return dict(exp, sy=np.sqrt(ty ** 2 + k * real["y_spread_m"] ** 2) * ones,
+                sv=np.sqrt(tv ** 2 + k * real["v_spread_m_s"] ** 2) * ones)
+
+
 # ------------------------------------------------------------------ the search space
 def _to_unit(key, value, bounds):
     lo, hi = bounds[key]
@@ -398,22 +504,24 @@ def _from_unit(key, u, bounds):
     return lo + u * (hi - lo)
 
 
-def uncertainty(trials: list, params: tuple, bounds: dict, noise: float) -> dict:
+def uncertainty(trials: list, params: tuple, bounds: dict, rise: float | None) -> dict:
     """The best point and each parameter's uncertainty from the trials' losses.
 
     A full quadratic in the unit-scaled parameters (log10 for :data:`LOG_SCALED`)
     is fitted by least squares to the best ``3 (p + 1)(p + 2) / 2`` trials (p
-    parameters). With a positive-definite Hessian H, the parameters within
-    ``noise`` of its minimum have ``sigma_i = sqrt(2 noise (H^-1)_ii)``
-    (``method="quadratic"``). Otherwise, the range of the trials within
-    ``noise`` of the best (``method="bracket"``).
+    parameters). With a positive-definite Hessian H, one standard deviation is
+    where the loss has risen by ``rise`` from its minimum: ``sigma_i = sqrt(2 rise
+    (H^-1)_ii)``, two where it has risen by ``4 rise`` (``method="quadratic"``).
+    Otherwise, the range of the trials within ``rise`` (and ``4 rise``) of the best
+    (``method="bracket"``).
 
     Returns
     -------
     dict
         ``method``, ``best`` {keyword: value}, ``sigma`` {keyword: value, in the
-        parameter's unit, linearised}, ``interval`` {keyword: [low, high]},
-        ``reason`` (why the quadratic was not used, or "").
+        parameter's unit, linearised}, ``interval`` {keyword: [low, high]: one
+        sigma}, ``interval_2sigma``, ``reason`` (why the quadratic was not used,
+        or "").
     """
     done = sorted((t for t in trials if t.get("loss") is not None and t["kind"] == "search"),
                   key=lambda t: t["loss"])
@@ -423,7 +531,7 @@ def uncertainty(trials: list, params: tuple, bounds: dict, noise: float) -> dict
     need = (p + 1) * (p + 2) // 2
     best_trial = done[0]
     reason = ""
-    if len(done) >= need + 2 and noise and noise > 0:
+    if len(done) >= need + 2 and rise and rise > 0:
         use = done[: max(3 * need, need + 2)]
         U = np.array([[_to_unit(k, t["params"][k], bounds) for k in params] for t in use])
         L = np.array([t["loss"] for t in use])
@@ -445,11 +553,11 @@ def uncertainty(trials: list, params: tuple, bounds: dict, noise: float) -> dict
         if np.all(eig > 0):
             u0 = np.linalg.solve(H, -b)
             inv = np.linalg.inv(H)
-            su = np.sqrt(2 * noise * np.diag(inv))
+            su = np.sqrt(2 * rise * np.diag(inv))
             inside = bool(np.all((u0 >= 0) & (u0 <= 1)))
             centre = u0 if inside else np.array(
                 [_to_unit(k, best_trial["params"][k], bounds) for k in params])
-            best, sigma, interval = {}, {}, {}
+            best, sigma, interval, two = {}, {}, {}, {}
             clipped = []
             for i, k in enumerate(params):
                 val = _from_unit(k, float(centre[i]), bounds)
@@ -457,29 +565,36 @@ def uncertainty(trials: list, params: tuple, bounds: dict, noise: float) -> dict
                 hi = _from_unit(k, float(centre[i] + su[i]), bounds)
                 best[k], sigma[k] = val, 0.5 * (hi - lo)
                 interval[k] = [max(lo, bounds[k][0]), min(hi, bounds[k][1])]
+                two[k] = [max(_from_unit(k, float(centre[i] - 2 * su[i]), bounds),
+                              bounds[k][0]),
+                          min(_from_unit(k, float(centre[i] + 2 * su[i]), bounds),
+                              bounds[k][1])]
                 if interval[k] != [lo, hi]:
                     clipped.append(k)
             return {"method": "quadratic", "best": best, "sigma": sigma, "interval": interval,
-                    "clipped": clipped,
+                    "interval_2sigma": two, "clipped": clipped,
                     "best_from": "the quadratic's minimum" if inside else
                     "the best trial (the quadratic's minimum lies outside the bounds)",
                     "reason": "", "trials_fitted": len(use),
                     "hessian_unit": H.tolist(), "fit": coef.tolist()}
         reason = (f"the quadratic fitted to the best {len(use)} trials has no minimum "
                   f"(Hessian eigenvalues {', '.join(f'{e:.3g}' for e in eig)})")
-    elif not noise:
+    elif not rise:
         reason = "no noise level (one seed per trial): nothing to measure the rise against"
     else:
         reason = f"{len(done)} finished trial(s); the quadratic needs {need + 2} or more"
-    near = [t for t in done if t["loss"] <= best_trial["loss"] + (noise or 0.0)]
-    best, sigma, interval = {}, {}, {}
+    near = [t for t in done if t["loss"] <= best_trial["loss"] + (rise or 0.0)]
+    near2 = [t for t in done if t["loss"] <= best_trial["loss"] + 4 * (rise or 0.0)]
+    best, sigma, interval, two = {}, {}, {}, {}
     for k in params:
         vals = [t["params"][k] for t in near]
         best[k] = best_trial["params"][k]
         interval[k] = [min(vals), max(vals)]
+        two[k] = [min(t["params"][k] for t in near2), max(t["params"][k] for t in near2)]
         sigma[k] = 0.5 * (interval[k][1] - interval[k][0]) if len(near) > 1 else None
     return {"method": "bracket", "best": best, "sigma": sigma, "interval": interval,
-            "best_from": "the best trial", "reason": reason, "trials_fitted": len(near)}
+            "interval_2sigma": two, "best_from": "the best trial", "reason": reason,
+            "trials_fitted": len(near)}
 
 
 # ------------------------------------------------------------------ one calibration
@@ -496,13 +611,14 @@ class _Plan:
     duration_s: float
     window_s: tuple
 
-    def configs(self, values: dict) -> list:
+    def configs(self, values: dict, seeds=None) -> list:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # said once by calibrate, not once per run
             return [S.run_config(self.exp["v0"], s, preset=self.preset,
                                  duration_s=self.duration_s, dt_s=self.dt_s,
-                                 snapshot_times_s=(), contact_windows_s=(), **values)
-                    for s in self.seeds]
+                                 snapshot_times_s=(), contact_windows_s=(),
+                                 v0_at=self.exp["v0_at"], **values)
+                    for s in (self.seeds if seeds is None else seeds)]
 
 
 def _folders(out: Path, configs) -> list:
@@ -532,6 +648,38 @@ def _run_trials(plan: _Plan, trials: list, out: Path, run_kw: _Connection) -> No
             continue
         t.update(state="finished", error=None, **{k: v for k, v in res.items()
                                                   if not isinstance(v, np.ndarray)})
+
+
+def _measure_realization(plan: _Plan, trials: list, out: Path,
+                         run_kw: _Connection) -> dict | None:
+    """The bed's randomness at the first finished trial's values, on the calibration's
+    seeds and more, to :data:`REALIZATION_SEEDS` (their runs kept with the trials')."""
+    done = [t for t in trials if t.get("state") == "finished"]
+    if not done:
+        return None
+    first = plan.seeds[0]
+    seeds = tuple(range(first, first + max(len(plan.seeds), REALIZATION_SEEDS)))
+    configs = plan.configs(done[0]["params"], seeds)
+    m = run_kw.execute(configs, out, {"calibration": str(out)})
+    if any(e["state"] != "finished" for e in m["runs"]):
+        return None  # measured again after the next batch
+    ys, vs = zip(*(_sim_at(f, plan.exp["t"]) for f in _folders(out, configs)))
+    ys, vs = np.array(ys), np.array(vs)
+    if not (np.all(np.isfinite(ys)) and np.all(np.isfinite(vs))):
+        return None
+    real = realization(plan.exp, [(ys, vs)], len(plan.seeds))
+    real["params"] = dict(done[0]["params"])
+    return real
+
+
+def _reweigh(plan: _Plan, trials: list, out: Path, real: dict | None) -> None:
+    """Weigh the loss by the tracking's errors and the bed's randomness ``real``, and
+    compute the finished trials' losses again with those weights."""
+    plan.exp.update(weigh(plan.exp, real))
+    for t in trials:
+        if t.get("state") == "finished":
+            res = trial_loss(plan.exp, _folders(out, plan.configs(t["params"])))
+            t.update({k: v for k, v in res.items() if not isinstance(v, np.ndarray)})
 
 
 def _study(plan: _Plan, done: list, sampler_seed: int):
@@ -664,16 +812,19 @@ step: at dt = 5e-06 s the lightest contact (4.9e-05 kg grains) is stable only fo
                  snapshot_times_s=(), contact_windows_s=(), **{k: rng[k][1] for k in names})
     out = check_out_dir(out)
     settings = _settings(plan, tracked, profile, units)
-    trials = _load_trials(out, settings)
+    trials, real = _load_trials(out, settings)
+    if real is not None:
+        plan.exp.update(weigh(plan.exp, real))
     bar = _bar(budget, trials, progress)
     with contextlib.ExitStack() as stack:
         run_kw = _Connection(stack, scheduler, n_batch * n_seeds, workers, threads)
         try:
-            _search(plan, trials, out, settings, run_kw, budget, n_batch, first, bar)
+            real = _search(plan, trials, out, settings, run_kw, budget, n_batch, first, bar,
+                           real)
         finally:
             if bar is not None:
                 bar.close()
-        return _finish(plan, trials, out, settings, run_kw)
+        return _finish(plan, trials, out, settings, run_kw, real)
 
 
 class _Connection:
@@ -695,10 +846,13 @@ class _Connection:
 
 
 def _search(plan: _Plan, trials: list, out: Path, settings: dict, run_kw: _Connection,
-            budget: int, n_batch: int, first: int, bar) -> None:
+            budget: int, n_batch: int, first: int, bar, real: dict | None) -> dict | None:
     """Ask the sampler ``n_batch`` trials at a time, run them, tell it, to the budget.
 
-    The first trial is the preset's own values (the paper's), where the bounds hold them."""
+    The first trial is the preset's own values (the paper's), where the bounds hold them.
+    The bed's randomness (:func:`realization`) is measured on the first batch with a
+    finished trial, and weighs every loss from then on (those before computed again),
+    so that the loss does not change during the search; it is returned."""
     names, rng = plan.params, plan.bounds
     while _n_search(trials) < budget:
         done = [t for t in trials if t["state"] == "finished"]
@@ -715,10 +869,15 @@ def _search(plan: _Plan, trials: list, out: Path, settings: dict, run_kw: _Conne
                         "state": "pending"})
         _run_trials(plan, new, out, run_kw)
         trials += new
-        _save_trials(out, settings, trials)
+        if real is None:
+            real = _measure_realization(plan, trials, out, run_kw)
+            if real is not None:
+                _reweigh(plan, trials, out, real)
+        _save_trials(out, settings, trials, real)
         if bar is not None:
             bar.update(len(new))
             bar.set_postfix_str(f"best loss {_best_loss(trials):.4g}")
+    return real
 
 
 def _window(window_s) -> tuple:
@@ -755,11 +914,11 @@ def _load_trials(out: Path, settings: dict) -> list:
     """The trials a calibration in ``out`` finished before; refuse other settings."""
     path = out / TRIALS_FILE
     if not path.exists():
-        return []
+        return [], None
     try:
         old = json.loads(path.read_text())
     except (OSError, json.JSONDecodeError):
-        return []
+        return [], None
     before = old.get("settings", {})
     differ = [k for k in sorted(set(before) | set(settings))
               if json.dumps(before.get(k), sort_keys=True) != json.dumps(settings.get(k),
@@ -769,24 +928,29 @@ def _load_trials(out: Path, settings: dict) -> list:
                          f"({', '.join(differ)} differ); choose another --out, or remove "
                          f"{path} to start afresh (the runs in {out / SWEEP_DIR} are "
                          "reused where they match).")
-    return [t for t in old.get("trials", []) if t["kind"] == "search"]
+    return ([t for t in old.get("trials", []) if t["kind"] == "search"],
+            old.get("realization"))
 
 
-def _save_trials(out: Path, settings: dict, trials: list) -> None:
-    write_json(out / TRIALS_FILE, {"settings": settings, "trials": trials})
+def _save_trials(out: Path, settings: dict, trials: list, real: dict | None) -> None:
+    write_json(out / TRIALS_FILE, {"settings": settings, "trials": trials,
+                                   "realization": real})
 
 
 def _finish(plan: _Plan, trials: list, out: Path, settings: dict,
-            run_kw: _Connection) -> dict:
+            run_kw: _Connection, real: dict | None) -> dict:
     """The check trial at the best point, calibration.json, the figures and the page."""
     noises = [t["loss_noise"] for t in trials if t.get("loss_noise") is not None]
     noise = float(np.median(noises)) if noises else None
-    unc = uncertainty(trials, plan.params, plan.bounds, noise)
+    # one standard deviation: the experiment's own realisation (delta) and the trials'
+    # seed-to-seed noise, which moves the fitted surface, added
+    rise = (noise or 0.0) + (real["delta"] if real else 0.0) or None
+    unc = uncertainty(trials, plan.params, plan.bounds, rise)
     check = {"number": len(trials), "kind": "check", "params": dict(unc["best"]),
              "state": "pending"}
     _run_trials(plan, [check], out, run_kw)
     trials = trials + [check]
-    _save_trials(out, settings, trials)
+    _save_trials(out, settings, trials, real)
     if check["state"] != "finished":
         raise InputError(f"the check run at the best point failed ({check['error']}); the "
                          f"{_n_search(trials)} trials are kept in {out / TRIALS_FILE}.")
@@ -799,6 +963,7 @@ def _finish(plan: _Plan, trials: list, out: Path, settings: dict,
         "schema": 1, "tool": f"granimpact {__version__}", "kind": "calibration",
         "parameters": best, "fitted": list(plan.params),
         "uncertainty": {k: {"sigma": unc["sigma"][k], "interval": unc["interval"][k],
+                            "interval_2sigma": unc.get("interval_2sigma", {}).get(k),
                             "unit": UNITS[k],
                             "interval_reaches_bound": k in unc.get("clipped", ())}
                         for k in plan.params},
@@ -810,10 +975,17 @@ def _finish(plan: _Plan, trials: list, out: Path, settings: dict,
         "noise": {"loss": noise, "how": "median over the trials of the standard error of the "
                   "per-seed losses (std / sqrt(seeds))",
                   "y_spread_m": float(np.median(spreads)) if spreads else None,
-                  "v_spread_m_s": float(np.median(vspreads)) if vspreads else None},
+                  "v_spread_m_s": float(np.median(vspreads)) if vspreads else None,
+                  "realization": real, "rise": rise,
+                  "rise_how": "the loss's rise one standard deviation from its minimum: "
+                              "realization.delta (the experiment's own realisation of the "
+                              "bed) + loss (the trials' seed-to-seed noise)"},
         "loss": {"formula": "<((y_sim - y_exp)/sigma_y)^2> + <((v_sim - v_exp)/sigma_v)^2>, "
-                            "y_sim and v_sim the mean over the seeds, on the surface clock",
-                 "window_s": list(plan.window_s), "weighting": exp["weighting"],
+                            "y_sim and v_sim the mean over the seeds, on the surface clock; "
+                            "sigma^2 = the tracking's error^2 + (1 + 1/seeds) the seeds' "
+                            "variance (realization)",
+                 "window_s": list(plan.window_s), "weighting": _weighting(exp, real),
+                 "expected": _expected(real) if real or exp["errors"] else None,
                  "samples": len(exp["t"])},
         "experiment": {"path": exp["path"], "v0_m_s": exp["v0"],
                        "units": settings["units"], "sha256": settings["tracked_sha256"]},
@@ -951,6 +1123,21 @@ def _num(x, d=4) -> str:
     return "&ndash;" if x is None else f"{x:.{d}g}"
 
 
+def _realization_words(real: dict | None) -> str:
+    if not real:
+        return ""
+    return (f"{_num(real['delta'], 2)} for the experiment's own realisation of the bed "
+            f"(n_eff {_num(real['n_eff_y'], 2)} in y and {_num(real['n_eff_v'], 2)} in v, "
+            f"measured on {real['measured_on']} seeds) and the rest for ")
+
+
+def _expected_words(expected: dict | None) -> str:
+    if not expected:
+        return "(not known: the loss is weighted by the data's scales)"
+    sd = expected.get("sd")
+    return f"{expected['mean']:g}" + (f" &plusmn; {_num(sd, 2)}" if sd else "")
+
+
 def _write_page(out: Path, result: dict, figs: list) -> None:
     import base64
 
@@ -960,7 +1147,9 @@ def _write_page(out: Path, result: dict, figs: list) -> None:
     rows = "".join(
         f"<tr><td>{e(_short(k))}</td><td class=num>{_num(result['parameters'][k])}</td>"
         f"<td class=num>{_num(u['sigma'], 2)}</td><td class=num>{_num(u['interval'][0])}"
-        f"&ndash;{_num(u['interval'][1])}</td><td>{e(u['unit'])}</td></tr>"
+        f"&ndash;{_num(u['interval'][1])}</td><td class=num>"
+        f"{_num((u.get('interval_2sigma') or [None])[0])}&ndash;"
+        f"{_num((u.get('interval_2sigma') or [None, None])[1])}</td><td>{e(u['unit'])}</td></tr>"
         for k, u in result["uncertainty"].items())
     trials = "".join(
         f"<tr><td>{t['number']}</td><td>{t['kind']}</td>"
@@ -978,15 +1167,18 @@ Experiment <code>{e(result['experiment']['path'])}</code>,
 v0 = {result['experiment']['v0_m_s'] * 100:.2f} cm/s; bed {e(result['setup']['preset']['name'])},
 seeds {e(', '.join(map(str, result['setup']['seeds'])))}, dt = {result['setup']['dt_s']:g} s;
 {e(result['setup']['sampler'])}.</p>
-<h2>Result</h2><table><tr><th>parameter</th><th>best</th><th>uncertainty</th><th>interval</th>
-<th>unit</th></tr>{rows}</table>
+<h2>Result</h2><table><tr><th>parameter</th><th>best</th><th>sigma</th><th>interval (1 sigma)</th>
+<th>2 sigma</th><th>unit</th></tr>{rows}</table>
 <p>Loss at the best point (its check run): {_num(result['loss_at_best'])}; seed-to-seed noise
 of a trial's loss: {_num(n['loss'], 2)}; the seeds' spread of y and v: {_num(
         None if n['y_spread_m'] is None else n['y_spread_m'] * 100, 2)} cm and {_num(
         None if n['v_spread_m_s'] is None else n['v_spread_m_s'] * 100, 2)} cm/s RMS.
 Uncertainty: {e(result['uncertainty_method'])}{e(' (' + result['uncertainty_reason'] + ')'
                                                 if result['uncertainty_reason'] else '')};
-best point from {e(result['best_from'])}.</p>
+best point from {e(result['best_from'])}. One sigma is where the loss has risen by
+{_num(n.get('rise'), 2)} from its minimum: {_realization_words(n.get('realization'))}the
+trials' seed-to-seed noise. A model that fits within the errors gives a loss of about
+{_expected_words(result['loss'].get('expected'))}.</p>
 {f"<p><b>Caution:</b> {e(result['caution'])}.</p>" if result.get('caution') else ''}
 <p class=muted>Loss: {e(result['loss']['formula'])}, over {result['loss']['window_s'][0]:g}&ndash;
 {result['loss']['window_s'][1]:g} s ({result['loss']['samples']} samples), weighted by
@@ -1125,7 +1317,10 @@ def predict(calibration, tracked, *, out, preset=None, window_s=None,
     window = _window(window_s if window_s is not None else cal["loss"]["window_s"])
     # every file read and checked at once (a --v0 list goes to the tables in order)
     speeds = compare.load_inputs(tracked, units=units, v0_m_s=v0_m_s)
-    exps = [_experiment(p, window, units=units, v0_m_s=r.v0_m_s if v0_m_s is not None else None)
+    # weighed as the calibration's loss was: the tracking's errors and its bed's randomness
+    real = cal.get("noise", {}).get("realization")
+    exps = [weigh(_experiment(p, window, units=units,
+                              v0_m_s=r.v0_m_s if v0_m_s is not None else None), real)
             for p, r in zip(tracked, speeds, strict=True)]
     mine = setup["preset"]["projectile"]["diameter_m"]
     for exp in exps:

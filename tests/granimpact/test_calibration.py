@@ -94,7 +94,18 @@ def test_a_tiny_calibration_writes_its_files_and_every_trial(calibrated):
     assert r["loss_at_best"] == r["trials"][-1]["loss"]
     assert r["trials"][-1]["params"] == {k: r["parameters"][k] for k in r["fitted"]}
     assert r["setup"]["seeds"] == [0, 1] and r["setup"]["preset"]["name"] == "tiny"
-    assert "scales" in r["loss"]["weighting"] and r["loss"]["window_s"] == [0.0, 0.03]
+    # a table without errors: weighed by the bed's randomness, measured on the first batch
+    real = r["noise"]["realization"]
+    assert "randomness" in r["loss"]["weighting"] and "alone" in r["loss"]["weighting"]
+    assert real["seeds"] == 2 and real["measured_on"] == K.REALIZATION_SEEDS
+    assert real["params"] == search[0]["params"] and real["y_spread_m"] > 0
+    assert 1 <= real["n_eff_y"] <= real["samples"] and 1 <= real["n_eff_v"] <= real["samples"]
+    assert r["noise"]["rise"] == pytest.approx(r["noise"]["loss"] + real["delta"])
+    assert json.loads((out / "trials.json").read_text())["realization"] == real
+    for k in r["fitted"]:
+        one, two = r["uncertainty"][k]["interval"], r["uncertainty"][k]["interval_2sigma"]
+        assert two[0] <= one[0] <= one[1] <= two[1]
+    assert r["loss"]["window_s"] == [0.0, 0.03]
     assert 'alt=\'loss_landscape\'' in (out / "index.html").read_text()
 
 
@@ -145,6 +156,111 @@ def test_a_larger_budget_adds_trials_after_the_finished_ones(calibrated, drops, 
     assert [t["params"] for t in search[:6]] == [t["params"] for t in r["trials"][:6]]
     assert len(search) == 8
     assert _started(copy) - started <= 3 * 2  # two new trials and a new check, 2 seeds each
+
+
+# ------------------------------------------------------------------ the bed's randomness
+def _ar1(rng, n_curves, n, phi):
+    """Unit-variance AR(1) curves: integrated autocorrelation time (1 + phi) / (1 - phi)."""
+    e = rng.normal(size=(n_curves, n)) * math.sqrt(1 - phi * phi)
+    x = np.empty((n_curves, n))
+    x[:, 0] = rng.normal(size=n_curves)
+    for i in range(1, n):
+        x[:, i] = phi * x[:, i - 1] + e[:, i]
+    return x
+
+
+def _realisations(rng, curves, n, dt):
+    """The bed's randomness as a trajectory has it: v's deviation correlated over about
+    20 samples, y's its integral (so y's deviation persists over the window)."""
+    v = 3e-2 * _ar1(rng, curves, n, 0.95)
+    return np.cumsum(v, 1) * dt, v
+
+
+def test_the_weights_make_the_loss_at_the_truth_a_reduced_chi_squared():
+    """Experiment = truth + its own realisation of the bed + the tracking's white errors,
+    a trial's seeds = truth + theirs: with sigma^2 = err^2 + (1 + 1/S) s^2 the loss at the
+    truth averages 1 per term (2 in all), the expectation the caution holds it to."""
+    rng = np.random.default_rng(3)
+    n, seeds, e_y, e_v = 150, 2, 5e-4, 2.5e-3
+    t = np.linspace(0, 0.15, n)
+    dt = t[1] - t[0]
+    y0, v0 = 0.1 * t, 2.0 - 10 * t
+    exact, measured, reals, known = [], [], [], None
+    for _ in range(400):
+        ys, vs = _realisations(rng, K.REALIZATION_SEEDS, n, dt)  # the trials' seeds first
+        ey, ev = _realisations(rng, 1, n, dt)
+        exp = {"t": t, "y": y0 + ey[0] + e_y * rng.normal(size=n),
+               "v": v0 + ev[0] + e_v * rng.normal(size=n),
+               "sy_track": np.full(n, e_y), "sv_track": np.full(n, e_v), "errors": True}
+        real = K.realization(exp, [(y0 + ys, v0 + vs)], seeds)
+        ys, vs = ys[:seeds], vs[:seeds]
+        if known is None:  # the process's own variance, from many curves
+            ky, kv = _realisations(np.random.default_rng(0), 4000, n, dt)
+            known = dict(real, y_spread_m=float(np.sqrt(ky.var(0).mean())),
+                         v_spread_m_s=float(np.sqrt(kv.var(0).mean())))
+        exact.append(K._chi2(K.weigh(exp, known), (y0 + ys).mean(0), (v0 + vs).mean(0)))
+        measured.append(K._chi2(K.weigh(exp, real), (y0 + ys).mean(0), (v0 + vs).mean(0)))
+        reals.append(real)
+    assert np.mean(exact) == pytest.approx(2.0, rel=0.06)  # (1 + 1/S): 1.5 s^2, not s^2
+    # weighed by a spread measured on four seeds the loss is higher on average (1/s^2 of
+    # a scattered estimate is: measured 2.53), its median lower (1.72)
+    assert 2.0 < np.mean(measured) < 3.0 and 1.4 < np.median(measured) < 2.2
+    # the spread measured on four seeds is right on average (its square is unbiased)
+    assert np.mean([r["v_spread_m_s"] ** 2 for r in reals]) == pytest.approx(
+        known["v_spread_m_s"] ** 2, rel=0.1)
+    # y's deviation, an integral, persists: fewer independent samples than v's
+    assert np.median([r["n_eff_y"] for r in reals]) < np.median([r["n_eff_v"] for r in reals])
+    assert np.median([r["n_eff_v"] for r in reals]) < n / 5
+
+
+def test_one_sigma_from_the_rise_covers_the_truth_as_often_as_it_should():
+    """An amplitude fitted to an experiment that is one realisation of the bed, with the
+    trials on two common seeds and the randomness measured on four: the interval from
+    the loss's rise ``delta`` (the calibration's rule, without the trials' own noise,
+    which a linear model does not have) holds the truth at least as often as one and
+    two sigma should. Measured: 0.84 and 0.98, the scatter of the fitted amplitude 0.70
+    of the stated sigma: on the safe side. (The information-weighted alternative,
+    2 / (n_eff_y + n_eff_v), measured 0.57-0.63 at one sigma with the randomness
+    measured on two seeds: y and v share their information, v being y's derivative.)"""
+    rng = np.random.default_rng(7)
+    n = 150
+    t = np.linspace(0, 0.15, n)
+    dt = t[1] - t[0]
+    shape_y, shape_v = 0.1 * t, 2 * (1 - t / 0.15)
+    one = two = 0
+    found, sigmas = [], []
+    draws = 400
+    for _ in range(draws):
+        sy, sv = _realisations(rng, K.REALIZATION_SEEDS, n, dt)  # the first two: the trials'
+        ey, ev = _realisations(rng, 1, n, dt)
+        exp = {"t": t, "y": shape_y + ey[0] + 5e-4 * rng.normal(size=n),
+               "v": shape_v + ev[0] + 2.5e-3 * rng.normal(size=n),
+               "sy_track": np.full(n, 5e-4), "sv_track": np.full(n, 2.5e-3), "errors": True}
+        real = K.realization(exp, [(shape_y + sy, shape_v + sv)], 2)  # the first trial's
+        sy, sv = sy[:2], sv[:2]
+        w = K.weigh(exp, real)
+        a = np.linspace(0.8, 1.2, 5)
+        L = [K._chi2(w, x * shape_y + sy.mean(0), x * shape_v + sv.mean(0)) for x in a]
+        c2, c1, _ = np.polyfit(a, L, 2)
+        a0, sig = -c1 / (2 * c2), math.sqrt(2 * real["delta"] / (2 * c2))
+        one += abs(a0 - 1) <= sig
+        two += abs(a0 - 1) <= 2 * sig
+        found.append(a0)
+        sigmas.append(sig)
+    assert 0.62 < one / draws < 0.92 and two / draws > 0.9, (one / draws, two / draws)
+    assert 0.55 < np.std(found) / np.median(sigmas) < 1.1
+
+
+def test_the_caution_says_what_the_intervals_leave_out():
+    unmeasured = {"noise": {"realization": None}}
+    assert "could not be measured" in K._caution(unmeasured, {})
+    real = {"n_eff_y": 2.0, "n_eff_v": 8.0}
+    ok = {"noise": {"realization": real}, "loss_at_best": 3.0,
+          "loss": {"expected": K._expected(real)}}
+    assert K._expected(real)["sd"] == pytest.approx(math.sqrt(1 + 0.25))
+    assert K._caution(ok, {}) == ""
+    bad = dict(ok, loss_at_best=2 + 3.5 * math.sqrt(1.25))
+    assert "misses this drop" in K._caution(bad, {})
 
 
 # ------------------------------------------------------------------ the uncertainty
@@ -361,15 +477,3 @@ def test_the_tracking_errors_weight_the_loss(drops, tmp_path):
     np.testing.assert_allclose(exp["sv"], rows["v_err_m_s"].to_numpy())
 
 
-def test_a_spread_beyond_the_errors_is_said(calibrated):
-    """Where the seeds' spread is several times the experiment's errors the intervals may
-    be too narrow (measured on the paper's bed: docs/calibration.md), and the calibration
-    says so; weighted by the data's scales, the tiny calibration has nothing to say."""
-    _, result = calibrated
-    assert result["caution"] == ""
-    noise = {"y_spread_m": 2e-3, "v_spread_m_s": 3e-2}
-    exp = {"sy": np.full(5, 5e-4), "sv": np.full(5, 2.5e-3)}
-    said = K._caution({"noise": noise, "setup": {"seeds": [0, 1]}}, exp)
-    assert "4.0 and 12.0 times" in said and "2 seed(s)" in said
-    exp = {"sy": np.full(5, 2e-3), "sv": np.full(5, 3e-2)}
-    assert K._caution({"noise": noise, "setup": {"seeds": [0, 1]}}, exp) == ""
