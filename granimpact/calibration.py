@@ -303,8 +303,30 @@ def _experiment(tracked, window_s, *, units=None, v0_m_s=None):
         raise InputError(f"{tracked}: y_err_m and v_err_m_s must be > 0 in the window.")
     return {"t": t[ok], "y": y[ok], "v": v[ok], "sy": sy, "sv": sv, "sy_track": sy,
             "sv_track": sv, "errors": weighted, "v0": v0, "v0_at": traj.v0_at,
-            "meta": traj.meta, "weighting": weighting, "path": str(tracked),
-            "name": traj.name}
+            "filter": _velocity_filter(traj.meta, d, t, ok, shift), "meta": traj.meta,
+            "weighting": weighting, "path": str(tracked), "name": traj.name}
+
+
+def _velocity_filter(meta: dict, d, t, ok, shift) -> dict | None:
+    """How the experiment's v was made from its y, to be made so from a run's; or None.
+
+    ``granimpact track`` (and :func:`granimpact.kinematics.read_measurement` for a
+    table without a v column) differentiates y by a Savitzky-Golay filter, split at
+    impact, over about 10 ms: across the impact's sharp drop in speed that smooths v
+    by several cm/s. A run's v is exact, so the loss compares like with like only if
+    the run's y, sampled at the experiment's frames (the same gaps), goes through
+    the same filter: this holds what that needs.
+    """
+    how = meta.get("measurement", {}) if "savgol_window" not in meta else meta
+    if "savgol_window" not in how or (how is not meta and "v_m_s" not in how.get(
+            "derived", ())):
+        return None  # v measured otherwise: compared as it is
+    # both split at their own t = 0 (impact), which lies at -shift on the surface clock
+    return {"window": int(how["savgol_window"]),
+            "polyorder": int(how.get("savgol_polyorder", 2)),
+            "split_s": -(shift if np.isfinite(shift) else 0.0),
+            "t": t, "tracked": np.isfinite(d["y_m"].to_numpy(float)),
+            "index": np.flatnonzero(ok)}
 
 
 def _weighting(exp: dict, real: dict | None) -> str:
@@ -338,7 +360,8 @@ def _caution(result: dict, exp: dict) -> str:
     intervals hold the tracking's errors alone (on three known points of the paper's
     bed that left 3 of 6 known values outside them, docs/calibration.md). With it
     measured, a loss at the best point well above what a model fitting within the
-    errors gives (:data:`MISFIT_SD`) says the model misses the drop.
+    errors gives (:data:`MISFIT_SD`) says the search has not found the minimum or
+    the model misses the drop.
     """
     real = result["noise"]["realization"]
     if real is None:
@@ -351,8 +374,9 @@ def _caution(result: dict, exp: dict) -> str:
         return (f"the loss at the best point, {result['loss_at_best']:.3g}, is above the "
                 f"{lim:.3g} that a model fitting within the tracking's errors and the bed's "
                 f"randomness would give ({e['mean']:g} + {MISFIT_SD:g} x {e['sd']:.2g}): the "
-                "model misses this drop beyond those, and the intervals do not hold that "
-                "misfit; look at the overlay")
+                "search has not found the minimum (a larger --budget), or the model misses "
+                "this drop beyond those; the intervals hold neither; look at the overlay and "
+                "the landscape")
     return ""
 
 
@@ -363,14 +387,25 @@ def _file_hash(path) -> str:
 
 
 # ------------------------------------------------------------------ the loss
-def _sim_at(folder: Path, t):
-    """A run's y and v on the surface clock, interpolated at ``t``."""
+def _sim_at(folder: Path, exp: dict):
+    """A run's y and v on the surface clock at the experiment's samples, as its camera
+    and filter would have measured them: y interpolated at its frames, v from that y
+    by the experiment's own Savitzky-Golay filter (``exp["filter"]``, where it has one)."""
+    from granimpact.kinematics import savgol_derivatives
+
     d = read_run(folder).trajectory.data
     shift, _ = surface_crossing_s(d)
     ts = d["t_s"].to_numpy(float) - (shift if np.isfinite(shift) else 0.0)
-    y = np.interp(t, ts, d["y_m"].to_numpy(float), right=np.nan)
-    v = np.interp(t, ts, d["v_m_s"].to_numpy(float), right=np.nan)
-    return y, v
+    f = exp.get("filter")
+    if f is None:
+        y = np.interp(exp["t"], ts, d["y_m"].to_numpy(float), right=np.nan)
+        v = np.interp(exp["t"], ts, d["v_m_s"].to_numpy(float), right=np.nan)
+        return y, v
+    y = np.interp(f["t"], ts, d["y_m"].to_numpy(float), left=np.nan, right=np.nan)
+    y[~f["tracked"]] = np.nan  # the experiment's gaps, where its filter stops too
+    v, _ = savgol_derivatives(f["t"], y, window=f["window"], split_at=f["split_s"],
+                              polyorder=f["polyorder"])
+    return y[f["index"]], v[f["index"]]
 
 
 def _chi2(exp, y, v) -> float:
@@ -390,7 +425,7 @@ def trial_loss(exp: dict, folders) -> dict:
         noise of ``loss``), ``y_spread_m`` and ``v_spread_m_s`` (RMS over the
         window of the seeds' standard deviation of y and v).
     """
-    ys, vs = zip(*(_sim_at(f, exp["t"]) for f in folders))
+    ys, vs = zip(*(_sim_at(f, exp) for f in folders))
     ys, vs = np.array(ys), np.array(vs)
     if not (np.all(np.isfinite(ys)) and np.all(np.isfinite(vs))):
         raise InputError("a run of this trial ends, on the surface clock, before the "
@@ -580,7 +615,8 @@ def uncertainty(trials: list, params: tuple, bounds: dict, rise: float | None) -
         reason = (f"the quadratic fitted to the best {len(use)} trials has no minimum "
                   f"(Hessian eigenvalues {', '.join(f'{e:.3g}' for e in eig)})")
     elif not rise:
-        reason = "no noise level (one seed per trial): nothing to measure the rise against"
+        reason = ("no rise to measure against (the bed's randomness not measured, and one "
+                  "seed per trial)")
     else:
         reason = f"{len(done)} finished trial(s); the quadratic needs {need + 2} or more"
     near = [t for t in done if t["loss"] <= best_trial["loss"] + (rise or 0.0)]
@@ -663,7 +699,7 @@ def _measure_realization(plan: _Plan, trials: list, out: Path,
     m = run_kw.execute(configs, out, {"calibration": str(out)})
     if any(e["state"] != "finished" for e in m["runs"]):
         return None  # measured again after the next batch
-    ys, vs = zip(*(_sim_at(f, plan.exp["t"]) for f in _folders(out, configs)))
+    ys, vs = zip(*(_sim_at(f, plan.exp) for f in _folders(out, configs)))
     ys, vs = np.array(ys), np.array(vs)
     if not (np.all(np.isfinite(ys)) and np.all(np.isfinite(vs))):
         return None

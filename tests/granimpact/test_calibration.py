@@ -17,6 +17,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 
 import simulate
@@ -156,6 +157,39 @@ def test_a_larger_budget_adds_trials_after_the_finished_ones(calibrated, drops, 
     assert [t["params"] for t in search[:6]] == [t["params"] for t in r["trials"][:6]]
     assert len(search) == 8
     assert _started(copy) - started <= 3 * 2  # two new trials and a new check, 2 seeds each
+
+
+def test_a_run_is_measured_as_the_experiment_was(tmp_path):
+    """The loss compares like with like: a run's y at the experiment's frames, its v
+    through the experiment's own Savitzky-Golay filter. A "tracked" table made from a
+    run exactly so is that run's measurement to rounding; the run's exact v is not."""
+    from granimpact.kinematics import savgol_derivatives
+
+    run = simulate.run_drop(2.0, preset="tiny", duration_s=0.06, dt_s=5e-6, seed=100,
+                            snapshot_times_s=(), contact_windows_s=(), progress=False,
+                            out=tmp_path / "run")
+    d = run.trajectory.data
+    shift, _ = surface_crossing_s(d)
+    t = np.arange(-10, 55) * 1e-3  # 1 kHz frames, one at the surface crossing
+    y = np.interp(t, d["t_s"] - shift, d["y_m"])
+    y[10] = 0.0  # (to rounding): the table's own crossing is the run's
+    y[20] = np.nan  # a frame the tracker lost
+    v, a = savgol_derivatives(t, y, window=11, split_at=0.0)
+    table = pd.DataFrame({"t_s": t, "y_m": y, "v_m_s": v, "a_m_s2": a})
+    write_trajectory(tmp_path / "drop", table, {"source": "tracking", "v0_m_s": 2.0,
+                                                "savgol_window": 11, "savgol_polyorder": 2})
+    exp = K._experiment(tmp_path / "drop.csv", (0.0, 0.04))
+    assert exp["filter"]["window"] == 11
+    ys, vs = K._sim_at(tmp_path / "run", exp)
+    np.testing.assert_allclose(ys, exp["y"], atol=1e-12)
+    np.testing.assert_allclose(vs, exp["v"], atol=1e-9)
+    exact = np.interp(exp["t"], d["t_s"] - shift, d["v_m_s"])
+    assert np.max(np.abs(exact - exp["v"])) > 0.01  # the filter smooths the impact by cm/s
+    # a table with its own v (no filter said) is compared with the run's exact v
+    write_trajectory(tmp_path / "own", table, {"source": "tracking", "v0_m_s": 2.0})
+    own = K._experiment(tmp_path / "own.csv", (0.0, 0.04))
+    assert own["filter"] is None
+    np.testing.assert_allclose(K._sim_at(tmp_path / "run", own)[1], exact, atol=1e-12)
 
 
 # ------------------------------------------------------------------ the bed's randomness
