@@ -34,7 +34,8 @@ How a calibration works (docs/calibration.md has the evidence):
   gives L of about 2. A table without error columns is weighed by s alone.
 - **Noise.** Each trial's loss is also computed for each seed alone; the
   standard error of those, ``std / sqrt(seeds)``, is the seed-to-seed noise of
-  the trial's loss. Its median over the trials is the calibration's noise level.
+  the trial's loss. Its median over the best trials is the calibration's noise
+  level near the minimum (:func:`_noise_near_best`).
 - **Uncertainty.** A quadratic in the (log-scaled) parameters is fitted by
   least squares to the best trials; one standard deviation is where it has risen
   from its minimum by ``rise = 1/n_eff_y + 1/n_eff_v + noise`` (the
@@ -849,11 +850,12 @@ step: at dt = 5e-06 s the lightest contact (4.9e-05 kg grains) is stable only fo
     out = check_out_dir(out)
     settings = _settings(plan, tracked, profile, units)
     trials, real = _load_trials(out, settings)
-    if real is not None:
-        plan.exp.update(weigh(plan.exp, real))
     bar = _bar(budget, trials, progress)
     with contextlib.ExitStack() as stack:
         run_kw = _Connection(stack, scheduler, n_batch * n_seeds, workers, threads)
+        if trials:  # every loss computed again from the finished runs, by this code
+            real = _measure_realization(plan, trials, out, run_kw)
+            _reweigh(plan, trials, out, real)
         try:
             real = _search(plan, trials, out, settings, run_kw, budget, n_batch, first, bar,
                            real)
@@ -946,8 +948,9 @@ def _bar(budget: int, trials: list, progress: bool):
                 file=sys.stderr, disable=None)
 
 
-def _load_trials(out: Path, settings: dict) -> list:
-    """The trials a calibration in ``out`` finished before; refuse other settings."""
+def _load_trials(out: Path, settings: dict) -> tuple:
+    """The trials a calibration in ``out`` finished before, and the bed's randomness it
+    measured (its losses are computed again from the runs); refuse other settings."""
     path = out / TRIALS_FILE
     if not path.exists():
         return [], None
@@ -973,11 +976,22 @@ def _save_trials(out: Path, settings: dict, trials: list, real: dict | None) -> 
                                    "realization": real})
 
 
+def _noise_near_best(trials: list, p: int) -> float | None:
+    """The seed-to-seed noise of the loss near its minimum: the median of the trials'
+    ``loss_noise`` over the best ``(p + 1)(p + 2) / 2 + 2`` (the fewest a quadratic in
+    p parameters is fitted to). The noise grows with the loss (on the paper's bed from
+    0.5-0.8 at the best trials to 6 over all of them), and it is trials near the
+    minimum that the uncertainty compares."""
+    done = sorted((t for t in trials if t["kind"] == "search" and t.get("loss") is not None
+                   and t.get("loss_noise") is not None), key=lambda t: t["loss"])
+    near = done[: (p + 1) * (p + 2) // 2 + 2]
+    return float(np.median([t["loss_noise"] for t in near])) if near else None
+
+
 def _finish(plan: _Plan, trials: list, out: Path, settings: dict,
             run_kw: _Connection, real: dict | None) -> dict:
     """The check trial at the best point, calibration.json, the figures and the page."""
-    noises = [t["loss_noise"] for t in trials if t.get("loss_noise") is not None]
-    noise = float(np.median(noises)) if noises else None
+    noise = _noise_near_best(trials, len(plan.params))
     # one standard deviation: the experiment's own realisation (delta) and the trials'
     # seed-to-seed noise, which moves the fitted surface, added
     rise = (noise or 0.0) + (real["delta"] if real else 0.0) or None
@@ -1008,8 +1022,8 @@ def _finish(plan: _Plan, trials: list, out: Path, settings: dict,
         "loss_noise_at_best": check.get("loss_noise"),
         "best_trial": min((t for t in trials if t["kind"] == "search" and t.get("loss")
                            is not None), key=lambda t: t["loss"]),
-        "noise": {"loss": noise, "how": "median over the trials of the standard error of the "
-                  "per-seed losses (std / sqrt(seeds))",
+        "noise": {"loss": noise, "how": "median over the best (p + 1)(p + 2)/2 + 2 trials of "
+                  "the standard error of their per-seed losses (std / sqrt(seeds))",
                   "y_spread_m": float(np.median(spreads)) if spreads else None,
                   "v_spread_m_s": float(np.median(vspreads)) if vspreads else None,
                   "realization": real, "rise": rise,

@@ -145,6 +145,27 @@ def test_a_rerun_reuses_every_finished_trial_and_run(calibrated, drops):
     assert again["parameters"] == r["parameters"]
 
 
+def test_a_rerun_computes_every_loss_again_from_the_runs(calibrated, drops, tmp_path):
+    """Losses written by other code (or edited) are not trusted: a rerun computes them,
+    and the bed's randomness, again from the finished runs, and starts none."""
+    import shutil
+
+    out, r = calibrated
+    copy = tmp_path / "cal"
+    shutil.copytree(out, copy)
+    record = json.loads((copy / "trials.json").read_text())
+    for t in record["trials"]:
+        if t.get("loss") is not None:
+            t["loss"] = 999.0
+    record["realization"]["v_spread_m_s"] = 1.0
+    (copy / "trials.json").write_text(json.dumps(record))
+    started = _started(copy)
+    again = K.calibrate(drops[2.0], out=copy, budget=6, **TINY)
+    assert _started(copy) == started
+    assert [t["loss"] for t in again["trials"]] == [t["loss"] for t in r["trials"]]
+    assert again["noise"]["realization"] == r["noise"]["realization"]
+
+
 def test_a_larger_budget_adds_trials_after_the_finished_ones(calibrated, drops, tmp_path):
     out, r = calibrated
     import shutil
