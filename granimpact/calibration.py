@@ -698,7 +698,8 @@ def _measure_realization(plan: _Plan, trials: list, out: Path,
     seeds = tuple(range(first, first + max(len(plan.seeds), REALIZATION_SEEDS)))
     configs = plan.configs(done[0]["params"], seeds)
     m = run_kw.execute(configs, out, {"calibration": str(out)})
-    if any(e["state"] != "finished" for e in m["runs"]):
+    state = {e["key"]: e["state"] for e in m["runs"]}  # the folder's every run: ours only
+    if any(state.get(S.run_key(c)) != "finished" for c in configs):
         return None  # measured again after the next batch
     ys, vs = zip(*(_sim_at(f, plan.exp) for f in _folders(out, configs)))
     ys, vs = np.array(ys), np.array(vs)

@@ -166,6 +166,23 @@ def test_a_rerun_computes_every_loss_again_from_the_runs(calibrated, drops, tmp_
     assert again["noise"]["realization"] == r["noise"]["realization"]
 
 
+def test_a_run_another_calibration_left_unfinished_does_not_stop_the_measurement(
+        calibrated, drops, tmp_path):
+    """The bed's randomness is measured on its own runs: a run of the folder that a
+    stopped calibration left pending is not one of them."""
+    import shutil
+
+    out, r = calibrated
+    copy = tmp_path / "cal"
+    shutil.copytree(out, copy)
+    sweep = json.loads((copy / "sweep" / "sweep.json").read_text())
+    sweep["runs"].append(dict(sweep["runs"][0], key="0123456789abcdef", state="pending"))
+    (copy / "sweep" / "sweep.json").write_text(json.dumps(sweep))
+    again = K.calibrate(drops[2.0], out=copy, budget=6, **TINY)
+    assert again["noise"]["realization"] == r["noise"]["realization"]
+    assert again["caution"] == r["caution"]
+
+
 def test_a_larger_budget_adds_trials_after_the_finished_ones(calibrated, drops, tmp_path):
     out, r = calibrated
     import shutil
