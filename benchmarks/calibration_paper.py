@@ -92,8 +92,14 @@ def paper(out: Path, *, budget: int, seeds: int, workers: int | None) -> None:
     for k in cal["fitted"]:
         u = cal["uncertainty"][k]
         _say(t0, f"  {k} = {cal['parameters'][k]:.4g} +- {u['sigma']} "
-                 f"[{u['interval'][0]:.4g}, {u['interval'][1]:.4g}] ({cal['uncertainty_method']})")
-    _say(t0, f"  loss at best {cal['loss_at_best']:.4g}, noise {cal['noise']['loss']}")
+                 f"[{u['interval'][0]:.4g}, {u['interval'][1]:.4g}; two sigma "
+                 f"{u['interval_2sigma'][0]:.4g}, {u['interval_2sigma'][1]:.4g}] "
+                 f"({cal['uncertainty_method']})")
+    _say(t0, f"  loss at best {cal['loss_at_best']:.4g} (expected {cal['loss']['expected']}), "
+             f"paper's values {cal['trials'][0]['loss']:.4g}, noise {cal['noise']['loss']}, "
+             f"rise {cal['noise']['rise']}, realization {cal['noise']['realization']}")
+    if cal["caution"]:
+        _say(t0, f"  caution: {cal['caution']}")
     t1 = time.perf_counter()
     pred = predict(out / "calibration" / "calibration.json", [sample, *others],
                    out=out / "prediction", workers=workers, progress=False)
