@@ -69,11 +69,12 @@ class DropConfig:
         a grain (``"contact"``, the simulator's own definition), or where its
         free fall would bring its bottom to the bed's mean surface
         (``"surface"``: what :mod:`tracking` measures, the free-fall fit's
-        speed at the surface crossing). A rough bed's highest grain under the
-        projectile stands about a millimetre above the mean surface, so the
-        two differ by g times 1-3 ms; the contact speed is then
-        ``sqrt(v0^2 - 2 g h)``, h the height of the first contact's bottom
-        above the mean surface.
+        speed at the surface crossing). On a rough bed the first contact's
+        bottom lies a few millimetres above or below the mean surface (the
+        paper's bed seeds 0-3 and 100: -2.9 to 3.1 mm), so the two differ by
+        up to 0.5% at 2.38 m/s; the contact speed is then ``sqrt(v0^2 - 2 g
+        h)``, h the height of the first contact's bottom above the mean
+        surface.
     """
 
     v0_m_s: float
