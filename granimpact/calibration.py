@@ -318,10 +318,11 @@ def _velocity_filter(meta: dict, d, t, ok, shift) -> dict | None:
     the run's y, sampled at the experiment's frames (the same gaps), goes through
     the same filter: this holds what that needs.
     """
-    how = meta.get("measurement", {}) if "savgol_window" not in meta else meta
-    if "savgol_window" not in how or (how is not meta and "v_m_s" not in how.get(
-            "derived", ())):
-        return None  # v measured otherwise: compared as it is
+    how = meta  # granimpact track's sidecar; else a table's note, where v was derived
+    if "savgol_window" not in how:
+        how = meta.get("measurement", {})
+        if "v_m_s" not in how.get("derived", ()):
+            return None  # v measured otherwise: compared as it is
     # both split at their own t = 0 (impact), which lies at -shift on the surface clock
     return {"window": int(how["savgol_window"]),
             "polyorder": int(how.get("savgol_polyorder", 2)),
@@ -362,7 +363,8 @@ def _caution(result: dict, exp: dict) -> str:
     bed that left 3 of 6 known values outside them, docs/calibration.md). With it
     measured, a loss at the best point well above what a model fitting within the
     errors gives (:data:`MISFIT_SD`) says the search has not found the minimum or
-    the model misses the drop.
+    the model misses the drop. An interval from the bracket of trials (no quadratic
+    minimum) is said to be one.
     """
     real = result["noise"]["realization"]
     if real is None:
@@ -378,6 +380,13 @@ def _caution(result: dict, exp: dict) -> str:
                 "search has not found the minimum (a larger --budget), or the model misses "
                 "this drop beyond those; the intervals hold neither; look at the overlay and "
                 "the landscape")
+    if result.get("uncertainty_method") == "bracket":
+        return ("the quadratic had no minimum, so each interval is only the range of the "
+                "trials within the loss's rise of the best, not a statistical interval: along "
+                "a valley where the parameters trade against each other it spans only the "
+                "trials run there (on three known points of the paper's bed such brackets "
+                "held 1 of 6 known values within one sigma, 4 within two); read the two-sigma "
+                "interval and the landscape")
     return ""
 
 

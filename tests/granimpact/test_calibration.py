@@ -333,6 +333,9 @@ def test_the_caution_says_what_the_intervals_leave_out():
     assert K._caution(ok, {}) == ""
     bad = dict(ok, loss_at_best=2 + 3.5 * math.sqrt(1.25))
     assert "misses this drop" in K._caution(bad, {})
+    bracket = dict(ok, uncertainty_method="bracket")
+    assert "not a statistical interval" in K._caution(bracket, {})
+    assert K._caution(dict(ok, uncertainty_method="quadratic"), {}) == ""
 
 
 # ------------------------------------------------------------------ the uncertainty
