@@ -70,6 +70,10 @@ unflagged: coverage gained (or lost) on one side of the edge moves the centre by
 the radius's change, so this is half the centre's accuracy target among grains (0.15 px): a
 larger change allows a bias beyond the target."""
 
+MAX_SURFACE_SAMPLING = 0.5
+"""Largest statistical error of the surface row, px, that passes unflagged: the mean of the
+column tops of a rough bed seen over few grains is uncertain by more (one independent top
+per grain width), and that error moves the instant of impact and v0 of every frame alike."""
 
 
 def analyse(tracker, source, opts, fps, fps_source, name, warn):
@@ -165,10 +169,12 @@ def analyse(tracker, source, opts, fps, fps_source, name, warn):
     v = x * sin_t + y * cos_t  # along gravity, px
     surface_v = surf.x_mean_px * sin_t + surf.y_px * cos_t
     bottom = v + radius
-    # statistical error of the mean column top, and the definition's own uncertainty
-    # (the half-level crossing of a grain edge: about 0.5 px on rendered footage)
-    surf_err = math.hypot(surf.roughness_px / math.sqrt(max(surf.n_columns / 6.0, 1.0)), 0.5
-                          ) if surf.n_columns else 0.0
+    # statistical error of the mean column top (neighbouring columns share a grain: one
+    # independent top per correlation length), and the definition's own uncertainty (the
+    # half-level crossing of a grain edge: about 0.5 px on rendered footage)
+    surf_sampling = surf.roughness_px / math.sqrt(
+        max(surf.n_columns / max(surf.correlation_columns, 1.0), 1.0)) if surf.n_columns else 0.0
+    surf_err = math.hypot(surf_sampling, 0.5) if surf.n_columns else 0.0
     ff = fit_free_fall(frames[fit_rows], bottom[fit_rows], surface_y_px=surface_v,
                        surface_err_px=surf_err, guard_px=guard)
     if not ff:
@@ -254,7 +260,12 @@ def analyse(tracker, source, opts, fps, fps_source, name, warn):
     checks["v0"] = {"passed": not v0_err > MAX_V0_ERR * v0, "value_rel": v0_err / v0,
                     "surface_share_rel": v0_surface_err / v0,
                     "limit": f"standard error of v0 below {100 * MAX_V0_ERR:g}% of it"}
+    checks["surface"] = {"passed": not surf_sampling > MAX_SURFACE_SAMPLING,
+                         "value_px": surf_sampling,
+                         "limit": f"statistical error of the surface row below "
+                                  f"{MAX_SURFACE_SAMPLING} px"}
     meta["checks"] = checks
+    meta["column_from_path_frames"] = [int(k) for k in tracker.column_from_path]
     meta["area_radius_shift_px"] = shift
     meta["flagged_frames"] = n_flagged
     meta["trusted"] = n_flagged <= MAX_FLAGGED * n_span and checks["free_fall_rms"]["passed"]
@@ -277,6 +288,15 @@ def analyse(tracker, source, opts, fps, fps_source, name, warn):
                         "mostly the free fall's fit: film more of the fall")
         warn.append(f"{name}: v0 = {v0:.4f} +- {v0_err:.4f} m/s, an uncertainty of "
                     f"{100 * v0_err / v0:.2f}%, above {100 * MAX_V0_ERR:g}%: {surface_said}")
+    if not checks["surface"]["passed"]:
+        n_ind = surf.n_columns / max(surf.correlation_columns, 1.0)
+        warn.append(
+            f"{name}: the bed's surface row is uncertain by {surf_err:.2f} px: its roughness "
+            f"({surf.roughness_px:.1f} px) is seen over only {n_ind:.0f} grain widths "
+            f"({surf.n_columns} columns, {surf.correlation_columns:.0f} to a grain), so the "
+            f"instant of impact is uncertain by {ff.impact_frame_err:.2f} frame(s) and v0 by "
+            f"{100 * v0_err / v0:.2f}%, every depth by the row's error; --surface-y-px, if "
+            "the bed's height is known better, or a view holding more of the bed narrows it")
     if not meta["trusted"]:
         what = "; ".join(f"{k}: {_said(k, c)}" for k, c in checks.items() if not c["passed"])
         return pos, meta, None, (

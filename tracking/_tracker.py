@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 import sys
+from dataclasses import replace
 
 import numpy as np
 import pandas as pd
@@ -31,6 +32,14 @@ from tracking.refine import refine_disk
 
 _SETTLE = 5  # clean frames after which the measured radius is trusted
 _FOUND = ("ok", "edge", "low_contrast")
+# share of the edge with contrast in a frame whose radius measures the scale: a painted
+# stripe that reaches the edge takes 2 of the 48 directions in every frame; the directions
+# without a measure hold the radius the refinement was given, so the measured radius
+# moves to the disk's own as the frames follow one another
+_CLEAN_CONTRAST = 0.9
+_MEASURED_Y = 0.15  # share of a whole edge's hold on the row that places a cut disk
+_MEASURED_X = 0.1  # and on the column, below which the column is the path's
+_PATH_FRAMES = 30  # measured columns a line is fitted through, for a column not measured
 
 
 def check_hints(opts: TrackOptions, shape):
@@ -81,6 +90,8 @@ class _Tracker:
         self.contrast = None
         self.min_contrast = 5.0
         self.history = []  # (k, x, y) of found frames
+        self.columns = []  # (y, x) of found frames whose column was measured
+        self.column_from_path = []  # frames whose column is the path's, not measured
         self.clean_radii = []
         self.misses = 0
         self.rows = []
@@ -136,24 +147,33 @@ class _Tracker:
         R = self.radius
         flag = "ok"
         if ref.in_frame_frac < 0.999:
-            if ref.in_frame_frac < 0.4 or ref.contrast_frac < 0.25:
+            if ref.in_frame_frac < 0.4 or (ref.contrast_frac < 0.25
+                                           and ref.measured_y < _MEASURED_Y):
                 # little of the disk left in view, or of its edge with contrast: too little
-                # to place it
+                # to place it (where the part in view holds its row, its depth, it is
+                # placed: its column then follows the path, which barely moves sideways)
                 self.misses += 1
                 return self._record(k, "out_of_view" if ref.in_frame_frac < 0.4
                                     else "edge_lost", score=score)
             flag = "edge"
+            if ref.measured_x < _MEASURED_X:
+                # the part in view holds the row but hardly the column: the column is the
+                # path's, carried on from the frames that measured it
+                ref = replace(ref, x=self._path_column(ref.x, ref.y))
+                self.column_from_path.append(k)
         elif ref.contrast_frac < 0.5:
             flag = "low_contrast"
         self._record(k, flag, ref.x, ref.y, score, ref.contrast_frac, ref.radius)
         self.history.append((k, ref.x, ref.y))
+        if ref.measured_x >= _MEASURED_X:
+            self.columns.append((ref.y, ref.x))
         self.misses = 0
         settled = self.radius_given is not None or len(self.clean_radii) >= _SETTLE
         if not settled:
             # refined with a provisional radius: keep the frame to redo it once settled
             self.pending.append((len(self.rows) - 1, frame.copy(), ref.x, ref.y, score))
         clear = ref.y + R < self.surface.row_at(ref.x) - max(2.0, 2 * self.surface.roughness_px)
-        if flag == "ok" and ref.contrast_frac > 0.98 and clear:
+        if flag == "ok" and ref.contrast_frac > _CLEAN_CONTRAST and clear:
             self.clean_radii.append(ref.radius)
             if len(self.clean_radii) >= 3:
                 # the radius the refinement holds the edge to: the image's own, also where
@@ -170,6 +190,17 @@ class _Tracker:
             else:
                 # follow slow changes (illumination across the frame, blur, a turning mark)
                 self.appearance.learn(frame, ref.x, ref.y, gain=gain)
+
+    def _path_column(self, x, y):
+        """The projectile's column at row y on the line of its path through the last measured
+        columns (a drop's path is a straight line in space, whatever its speed), or x."""
+        if len(self.columns) < 3:
+            return x
+        ys, xs = np.array(self.columns[-_PATH_FRAMES:], dtype=float).T
+        if np.ptp(ys) < 2.0:
+            return float(np.median(xs))
+        slope, icpt = np.polyfit(ys - ys[-1], xs, 1)
+        return float(icpt + slope * (y - ys[-1]))
 
     def _redo_pending(self):
         """Refine again, with the settled radius, the frames refined before it was known."""

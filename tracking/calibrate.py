@@ -48,6 +48,11 @@ class Surface:
         Noise standard deviation of the backdrop, grey levels.
     threshold : float
         Difference from the local backdrop that counts as grain, grey levels.
+    correlation_columns : float
+        Columns over which neighbouring tops are alike (the integrated
+        autocorrelation time of their residuals about the line, at least 1):
+        about a grain's width. The mean row's statistical error is
+        ``roughness_px / sqrt(n_columns / correlation_columns)``.
     reason : str
     """
 
@@ -62,6 +67,7 @@ class Surface:
     background: float = float("nan")
     noise: float = float("nan")
     threshold: float = float("nan")
+    correlation_columns: float = 1.0
     reason: str = ""
 
     def __bool__(self):
@@ -213,10 +219,33 @@ def find_surface(frame, *, exclude_x=None, below_y=None, top_rows=None):
     slope, icpt = np.polyfit(xs - xs.mean(), tops, 1)
     resid = tops - (icpt + slope * (xs - xs.mean()))
     return Surface(ok=True, y_px=float(tops.mean()), roughness_px=float(resid.std()),
+                   correlation_columns=_correlation_length(resid),
                    n_columns=int(len(tops)), tilt_deg=float(np.degrees(np.arctan(slope))),
                    x_mean_px=float(xs.mean()), confidence=float(len(tops)) / w,
                    texture_ratio=ratio, background=float(np.median(back)),
                    noise=raw_noise, threshold=thresh)
+
+
+def _correlation_length(r, max_lag=200) -> float:
+    """Integrated autocorrelation time of a sequence, in steps (at least 1).
+
+    ``1 + 2 sum rho(L)`` over the lags up to the first whose correlation is not
+    positive (Geyer's initial positive sequence, one lag at a time): the
+    number of consecutive values that count as one independent value in a
+    mean's error.
+    """
+    r = np.asarray(r, float) - np.mean(r)
+    n = len(r)
+    var = float(np.dot(r, r)) / max(n, 1)
+    if n < 8 or var <= 0:
+        return 1.0
+    tau = 1.0
+    for lag in range(1, min(max_lag, n // 4)):
+        rho = float(np.dot(r[:-lag], r[lag:])) / (n * var)
+        if rho <= 0:
+            break
+        tau += 2.0 * rho
+    return tau
 
 
 def _column_tops(sd, d, first, cols, start, thresh, *, noise=0.0, depth=5, passes=2):

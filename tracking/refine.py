@@ -33,7 +33,11 @@ of the known radius :math:`R` at the current centre, a neutral value:
   black grain);
 - directions whose edge band holds a pixel more than 10% of the contrast
   (plus the noise) beyond either level: no mix of the two (a gap lighter or
-  darker than a mid-grey projectile, between it and a grain);
+  darker than a mid-grey projectile, between it and a grain). The noise is
+  the larger of the frame's (through ``min_contrast``) and four times the
+  spread of the levels sampled just inside and outside this edge: compression
+  keeps noise and ringing near edges while it smooths the flat backdrop on
+  which the frame's noise is measured;
 - where :math:`R` is measured (``known_radius``: the tracker's, from the
   free fall), directions whose edge may mix three levels and is off the
   circle of radius :math:`R` that the others agree on. Where a third grey
@@ -65,6 +69,13 @@ centroid of a map whose edge is filled to a share :math:`J` (a 2 x 2 matrix,
 the identity where all of it is) moves by :math:`J d` when the estimate
 moves by :math:`d`; each step is taken :math:`(I - J)^{-1}` times as far
 (at most 5 times), until the estimate moves less than ``tol`` (0.01 px).
+How much the measured directions hold the centre is reported as the share
+of a whole edge's hold, :math:`I - J` at the end: its smaller eigenvalue
+(``measured``) and its diagonal (``measured_x``, ``measured_y``). A disk cut
+in half by the frame's edge holds about half in each direction; one whose
+sides and bottom lie among grains of its own grey holds its row (the top of
+its edge) better than its column.
+
 The radius is that of the map's area, the directions set aside as off the
 circle counted as measured: it measures the known radius (in the free fall),
 so it must not hold it, and it keeps showing the area gained among grains
@@ -117,6 +128,17 @@ class Refined:
         (1 for a disk fully in view against any distinct surroundings).
     in_frame_frac : float
         Fraction of the edge band inside the image.
+    measured : float
+        The share of the whole edge's hold on the centre that the measured
+        directions carry, in the direction they hold least (the smaller
+        eigenvalue of ``I - J``, ``J`` the share filled with the model disk):
+        1 for a disk whose edge is measured all round, about 0.5 for one cut
+        in half by the frame's edge, 0 where the centre is held in some
+        direction only by the estimate it started from.
+    measured_x, measured_y : float
+        The same share along the image's x and y (``1 - J_xx``, ``1 - J_yy``):
+        how much of the centre's column, and of its row (the depth), the
+        measured directions hold.
     iterations : int
     """
 
@@ -125,6 +147,9 @@ class Refined:
     radius: float
     contrast_frac: float
     in_frame_frac: float
+    measured: float
+    measured_x: float
+    measured_y: float
     iterations: int
 
 
@@ -162,6 +187,7 @@ class _Trig(dict):
 _TRIG = _Trig()
 
 _BEYOND = 0.1  # share of the contrast beyond a level (plus noise) that is no mix
+_K_NOISE = 4.0  # the noise beyond a level that is still a mix, in the edge's noise deviations
 # edge band: from _IN px inside the radius to _OUT px outside (plus the blur); the
 # surroundings' level is sampled in the _OUT_W px beyond it
 _IN, _OUT, _OUT_W = 2.5, 1.5, 1.5
@@ -251,7 +277,14 @@ def coverage_map(win, valid, cx, cy, radius, *, blur=0.0, min_contrast=10.0, n_b
     # a direction whose edge band holds a pixel beyond either level is no mix of the two
     # (a gap lighter or darker than a mid-grey projectile, between it and a grain): its
     # pixels carry no information here
-    beyond = _BEYOND + 0.75 * min_contrast / np.maximum(np.abs(contrast), 1e-6)
+    # (plus the noise: the larger of the frame's, through ``min_contrast``, and the spread
+    # of the levels just inside and outside the edge here, which compression and blur keep
+    # near edges where they smooth the flat backdrop the frame's is measured on)
+    resid = np.concatenate([vals[inner] - ip[b[inner]], vals[outer] - io[b[outer]]])
+    resid = resid[np.isfinite(resid)]
+    local = 1.4826 * float(np.median(np.abs(resid))) if resid.size >= 32 else 0.0
+    beyond = _BEYOND + max(0.75 * min_contrast, _K_NOISE * local) / np.maximum(
+        np.abs(contrast), 1e-6)
     odd = band_good & ((raw < -beyond[b]) | (raw > 1.0 + beyond[b]))
     if odd.any():
         bad_bin = np.bincount(b[odd], minlength=n_bins) > 0
@@ -357,5 +390,8 @@ def refine_disk(frame, x, y, radius, *, blur=0.0, min_contrast=10.0, n_bins=48,
     # the area of the disk as measured (the directions set aside as off the circle count
     # as seen: the known radius is measured by this area, so it must not hold it)
     area_r = float(np.sqrt(max(m.sum() + gained, 0.0) / np.pi))
+    measured = float(max(np.linalg.eigvalsh(np.eye(2) - follow)[0], 0.0))
     return Refined(x=cx + x0, y=cy + y0, radius=area_r, contrast_frac=cfrac,
-                   in_frame_frac=vfrac, iterations=iterations)
+                   in_frame_frac=vfrac, measured=measured,
+                   measured_x=float(max(1.0 - follow[0, 0], 0.0)),
+                   measured_y=float(max(1.0 - follow[1, 1], 0.0)), iterations=iterations)

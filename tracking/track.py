@@ -158,7 +158,10 @@ def track_video(path, options: TrackOptions | None = None, *, out=None, overlay=
         ``fps`` and ``fps_source``, ``m_per_px``, ``surface_y_px`` and the
         surface's tilt and confidence, ``rotation`` (gravity's angle in the
         image and how it was measured), ``impact_frame`` (fractional),
-        ``v0_m_s``, ``v0_err_m_s``, ``g_fit_m_s2``, ``checks`` and the options.
+        ``v0_m_s``, ``v0_err_m_s``, ``g_fit_m_s2``, ``checks``,
+        ``column_from_path_frames`` (frames of a disk cut by the frame's edge
+        whose row was measured but whose column is carried along the path's
+        line) and the options.
 
     Raises
     ------

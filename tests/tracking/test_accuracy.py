@@ -71,3 +71,20 @@ def test_deceleration_after_impact_is_the_papers(grains_bright, small):
     assert np.nanmedian(d["a_m_s2"][pre]) == pytest.approx(9.81, rel=0.1)
     v_true = small.velocity_m_s(t[post])
     assert np.nanmax(np.abs(d["v_m_s"].to_numpy()[post] - v_true)) < 0.03
+
+
+@pytest.mark.parametrize("level", [5.0, 230.0])
+def test_a_painted_stripe_across_the_disk_keeps_the_scale(level):
+    """A stripe through the centre reaches the edge at two places: there the edge band
+    mixes the stripe's grey, and those directions (2 of 48 in every frame) have no
+    measure. The disk's radius, the scale, is still measured in the free fall: before,
+    a frame counted toward it only with 98% of its edge measured, and the 4 striped
+    draws of the robustness benchmark at 8-30 px/cm all stopped without a scale."""
+    frames, truth = render_drop(width_px=320, height_px=300, px_per_cm=10.0, n_frames=120,
+                                surface_y_px=200, x_px=160.4, t_first_s=-0.05, ejecta=0,
+                                marker="stripe", marker_level=level, levels=(124, 20, 64, 66),
+                                seed=4)
+    r = track_frames(frames, fps=1000)
+    assert r.ok, r.reason
+    assert r.meta["m_per_px"] == pytest.approx(truth.attrs["m_per_px"], rel=3e-3)
+    assert r.meta["v0_m_s"] == pytest.approx(2.38, rel=5e-3)

@@ -102,3 +102,35 @@ def test_a_slow_drop_says_how_uncertain_its_v0_is():
         warnings.simplefilter("ignore")
         fast = track_frames(frames, TrackOptions(fps=1000))
     assert fast.meta["checks"]["v0"]["passed"], fast.meta["checks"]["v0"]
+
+
+def test_a_rough_bed_seen_over_few_grains_says_how_uncertain_its_surface_is():
+    """A disordered bed at 30 px/cm in a frame 420 px wide: its surface (roughness about
+    5.6 px, one independent top per 10 columns) is seen over some 40 grain widths, so the
+    mean row stands for the bed's height only to about 0.9 px: the `surface` check fails
+    and a warning gives the row's, the impact's and v0's uncertainty, which hold the
+    truth. A lattice bed at 10 px/cm over 600 px passes it."""
+    kw = dict(height_px=520, surface_y_px=330, n_frames=110, fps=2000, v0_m_s=1.5,
+              t_first_s=-0.045, ejecta=0)
+    frames, truth = render_drop(width_px=420, px_per_cm=30.0, packing="disordered",
+                                x_px=210.3, seed=3, **kw)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        r = track_frames(frames, fps=2000)
+    assert r.ok, r.reason
+    check = r.meta["checks"]["surface"]
+    assert not check["passed"] and check["value_px"] > 0.5
+    said = [str(w.message) for w in caught if "surface row is uncertain" in str(w.message)]
+    assert said and "frame(s)" in said[0] and "v0" in said[0]
+    err = r.meta["depth_errors"]["surface_px"]
+    assert abs(r.meta["surface_y_px"] - truth.attrs["surface_y_px"]) < 2 * err
+    assert abs(r.meta["impact_frame"] - truth.attrs["impact_frame"]) < 2 * r.meta[
+        "impact_frame_err"]
+    assert abs(r.meta["v0_m_s"] - 1.5) < 2 * r.meta["v0_err_m_s"]
+
+    frames, _ = render_drop(width_px=600, px_per_cm=10.0, packing="lattice", x_px=300.4,
+                            seed=3, **kw)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        r = track_frames(frames, fps=2000)
+    assert r.ok and r.meta["checks"]["surface"]["passed"], r.meta["checks"]["surface"]

@@ -141,3 +141,6 @@ def test_a_projectile_leaving_the_frame_is_written_up_to_the_edge():
     placed = d["found"].to_numpy()
     err = np.hypot(d["x_px"] - truth["x_px"], d["y_px"] - truth["y_px"]).to_numpy()[placed]
     assert err.max() < 0.5
+    # a frame whose column is carried along the path is one the frame's edge cuts
+    carried = r.meta["column_from_path_frames"]
+    assert set(flags[np.isin(d["frame"].to_numpy(), carried)]) <= {"edge"}

@@ -97,6 +97,58 @@ def test_refine_disk_cut_by_the_frame_edge():
     assert np.hypot(ref.x - 50.2, ref.y - 10.4) < 0.1
 
 
+def test_refine_keeps_a_noisy_compressed_edge():
+    """Noise of 4 grey levels and JPEG at quality 65 on a disk against a plain backdrop.
+
+    Compression keeps noise and ringing near edges while it smooths the flat backdrop the
+    frame's noise is measured on, so a threshold from that noise alone (min_contrast 5)
+    set aside half the directions as holding a pixel beyond either level: the disk was
+    never seen with its whole edge, and the scale could not be measured (4 draws of the
+    robustness benchmark stopped so). The edge's own spread now sets the threshold.
+    """
+    cv2 = pytest.importorskip("cv2")
+    rng = np.random.default_rng(3)
+    x, y, r = 60.4, 58.7, 40.0
+    img = _disk_image(x, y, r, shape=(120, 120), inside=109.0, outside=66.0)
+    img = np.clip(img + rng.normal(0, 4.0, img.shape), 0, 255).astype(np.uint8)
+    _, buf = cv2.imencode(".jpg", img, [cv2.IMWRITE_JPEG_QUALITY, 65])
+    img = cv2.imdecode(buf, cv2.IMREAD_GRAYSCALE).astype(np.float32)
+    ref = refine_disk(img, 60.0, 59.0, r, min_contrast=5.0)
+    assert ref.contrast_frac > 0.98
+    assert np.hypot(ref.x - x, ref.y - y) < 0.1
+    assert ref.radius == pytest.approx(r, abs=0.1)
+
+
+def test_refine_measured_shares():
+    """The share of the edge's hold on the centre: 1 all round, about a half where the
+    frame's edge cuts the disk in half, and along y, more than along x, where only the
+    top of the edge has contrast (a disk whose sides and bottom match the surroundings)."""
+    x, y, r = 50.3, 44.6, 17.3
+    whole = refine_disk(_disk_image(x, y, r), 50.0, 45.0, r, min_contrast=20)
+    assert whole.measured == pytest.approx(1.0, abs=1e-6)
+    assert whole.measured_x == pytest.approx(1.0, abs=1e-6)
+    cut = refine_disk(_disk_image(x, 0.3, r), 50.0, 0.0, r, min_contrast=20)
+    assert 0.4 < cut.measured < 0.6 and 0.4 < cut.measured_y < 0.6
+    img = _disk_image(x, y, r)
+    yy, _ = np.mgrid[0:90, 0:100]
+    img[yy > y - 0.5 * r] = 40.0  # below the top of the disk: its own grey
+    _draw_projectile(img, x, y, r, 40.0)
+    top = refine_disk(img, 50.0, 45.0, r, min_contrast=20)
+    assert top.measured_y > top.measured_x + 0.2
+
+
+def test_surface_correlation_length():
+    """One independent top per grain: tops constant over blocks of w columns have an
+    integrated autocorrelation time of about w columns; independent tops about 1."""
+    from tracking.calibrate import _correlation_length
+
+    rng = np.random.default_rng(0)
+    assert _correlation_length(rng.normal(size=4000)) == pytest.approx(1.0, abs=0.3)
+    for w in (6, 15):
+        blocks = np.repeat(rng.normal(size=4000 // w + 1), w)[rng.integers(w):][:4000]
+        assert _correlation_length(blocks) == pytest.approx(w, rel=0.25)
+
+
 def test_surface_of_rendered_bed():
     frames, truth = render_drop(n_frames=1, width_px=300, height_px=200, px_per_cm=10,
                                 surface_y_px=90, x_px=150, t_first_s=-0.2, ejecta=0)
