@@ -35,9 +35,10 @@ of the known radius :math:`R` at the current centre, a neutral value:
   (plus the noise) beyond either level: no mix of the two (a gap lighter or
   darker than a mid-grey projectile, between it and a grain). The noise is
   the larger of the frame's (through ``min_contrast``) and four times the
-  spread of the levels sampled just inside and outside this edge: compression
+  spread of the projectile's level sampled just inside this edge: compression
   keeps noise and ringing near edges while it smooths the flat backdrop on
-  which the frame's noise is measured;
+  which the frame's noise is measured (the surroundings' spread is left out:
+  among grains it is their texture);
 - where :math:`R` is measured (``known_radius``: the tracker's, from the
   free fall), directions whose edge may mix three levels and is off the
   circle of radius :math:`R` that the others agree on. Where a third grey
@@ -168,6 +169,7 @@ class _Ring:
         self.x = (sel % n).astype(np.float64)
         self.y = (sel // n).astype(np.float64)
         self.valid = valid.ravel()[sel]
+        self.noise = None  # spread of the levels beside the edge, set on first use
 
 
 _SLACK = 1.5
@@ -278,11 +280,16 @@ def coverage_map(win, valid, cx, cy, radius, *, blur=0.0, min_contrast=10.0, n_b
     # (a gap lighter or darker than a mid-grey projectile, between it and a grain): its
     # pixels carry no information here
     # (plus the noise: the larger of the frame's, through ``min_contrast``, and the spread
-    # of the levels just inside and outside the edge here, which compression and blur keep
-    # near edges where they smooth the flat backdrop the frame's is measured on)
-    resid = np.concatenate([vals[inner] - ip[b[inner]], vals[outer] - io[b[outer]]])
-    resid = resid[np.isfinite(resid)]
-    local = 1.4826 * float(np.median(np.abs(resid))) if resid.size >= 32 else 0.0
+    # of the projectile's level just inside its edge here, which compression keeps near
+    # edges where it smooths the flat backdrop the frame's is measured on; not the
+    # surroundings', whose spread among grains is their texture, not noise)
+    # (measured once per ring: the centre moves by a fraction of a pixel while it is kept)
+    if ring.noise is None:
+        resid = vals[inner] - ip[b[inner]]
+        resid = np.abs(resid[np.isfinite(resid)])
+        ring.noise = 1.4826 * float(np.partition(resid, resid.size // 2)[resid.size // 2]
+                                    ) if resid.size >= 32 else 0.0
+    local = ring.noise
     beyond = _BEYOND + max(0.75 * min_contrast, _K_NOISE * local) / np.maximum(
         np.abs(contrast), 1e-6)
     odd = band_good & ((raw < -beyond[b]) | (raw > 1.0 + beyond[b]))
