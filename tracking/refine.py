@@ -169,7 +169,7 @@ class _Ring:
         self.x = (sel % n).astype(np.float64)
         self.y = (sel // n).astype(np.float64)
         self.valid = valid.ravel()[sel]
-        self.noise = None  # spread of the levels beside the edge, set on first use
+        self.noise = None  # spread of the projectile's level just inside the edge, on first use
 
 
 _SLACK = 1.5
