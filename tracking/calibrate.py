@@ -12,7 +12,7 @@ with its tilt and how sure the finder is, unless the user gives
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import cv2
 import numpy as np
@@ -85,8 +85,51 @@ class Surface:
                 f"{self.roughness_px:.1f} px, {100 * self.confidence:.0f}% of the columns")
 
 
+_SHEAR_PX = 3.0
+"""A surface found tilted by more than this across half the frame is found again on the frame
+sheared level (see :func:`find_surface`), px."""
+
+
 def find_surface(frame, *, exclude_x=None, below_y=None, top_rows=None):
     """Find the bed's initial surface in a frame (backdrop above, grains below).
+
+    Where the surface found is tilted (a camera turned by a degree or more), it is
+    found again on the frame sheared so that the line is level: each column moved
+    up or down by the line's height there (linear interpolation), then the line's
+    slope added back. On a tilted frame the search for the columns' tops, which
+    starts 25 rows above the bed's mean row, misses the high side's highest
+    grains: the columns kept there are the lower ones, and the mean row lies
+    deeper than the bed's (0.55 px of surface on the draw where this was found,
+    1280 px wide, turned 2 degrees, 261 columns missed on the high side). Where
+    the second search fails, the first is returned.
+    """
+    s = _find_surface(frame, exclude_x=exclude_x, below_y=below_y, top_rows=top_rows)
+    if not s.ok:
+        return s
+    h, w = frame.shape
+    slope = math.tan(math.radians(s.tilt_deg))
+    if abs(slope) * 0.5 * w <= _SHEAR_PX:
+        return s
+    xs = np.arange(w, dtype=np.float32)
+    shift = (slope * (xs - s.x_mean_px)).astype(np.float32)
+    map_x = np.broadcast_to(xs, (h, w)).astype(np.float32)
+    map_y = (np.arange(h, dtype=np.float32)[:, None] + shift[None, :]).astype(np.float32)
+    level = cv2.remap(np.ascontiguousarray(frame, dtype=np.float32), map_x, map_y,
+                      cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+    if below_y is not None and exclude_x is not None:
+        below_y = below_y - slope * (0.5 * (exclude_x[0] + exclude_x[1]) - s.x_mean_px)
+    s2 = _find_surface(level, exclude_x=exclude_x, below_y=below_y, top_rows=top_rows)
+    if not s2.ok:
+        return s
+    # back to the frame's rows: a top at row r of the sheared frame, column x, lies at
+    # r + slope (x - x_mean) in the frame
+    slope2 = math.tan(math.radians(s2.tilt_deg)) + slope
+    return replace(s2, y_px=s2.y_px + slope * (s2.x_mean_px - s.x_mean_px),
+                   tilt_deg=math.degrees(math.atan(slope2)))
+
+
+def _find_surface(frame, *, exclude_x=None, below_y=None, top_rows=None):
+    """One search for the surface (:func:`find_surface`), with the coarse row level.
 
     Brightness does not enter: the bed is told from the backdrop by its
     texture (the grains' edges), and each column's top by its difference from

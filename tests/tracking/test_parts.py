@@ -157,6 +157,29 @@ def test_surface_of_rendered_bed():
     assert s.y_px == pytest.approx(truth.attrs["surface_y_px"], abs=1.0)
 
 
+@pytest.mark.parametrize("seed", [1, 2])
+def test_surface_of_a_bed_seen_by_a_turned_camera(seed):
+    """A camera turned by 2.5 degrees, 1280 px wide at 30 px/cm: the bed's top rises 28 px
+    from one side to the other. The search for the tops starts 25 rows above the mean
+    row, so a single search missed the high side's highest grains (about a fifth of the
+    columns): its mean row, carried along gravity, lay 1.9-2.4 px deeper than the bed's
+    on these seeds (0.35-2.4 px on seeds 0-5). Found again on the frame sheared level,
+    every column is used and the row is within 0.15 px, the tilt within 0.15 degrees."""
+    frames, truth = render_drop(n_frames=1, width_px=1280, height_px=600, px_per_cm=30.0,
+                                packing="disordered", surface_y_px=330, x_px=640.2,
+                                t_first_s=-0.3, ejecta=0, rotation_deg=2.5, seed=seed)
+    frame = frames[0].astype(np.float32)
+    s = find_surface(frame)
+    h, w = frame.shape
+    th = np.radians(2.5)
+    # the mean top carried along gravity: the world's row of the bed's surface
+    along = (h - 1) / 2 + np.sin(th) * (s.x_mean_px - (w - 1) / 2) + np.cos(th) * (
+        s.y_px - (h - 1) / 2)
+    assert along == pytest.approx(truth.attrs["surface_y_px"], abs=0.15)
+    assert s.tilt_deg == pytest.approx(-2.5, abs=0.15)
+    assert s.confidence > 0.99
+
+
 def _two_row_bed(max_gap_px, *, shape=(160, 600), r=6.0, back=200.0, small=40.0, noise=0.0,
                  seed=5):
     """Two rows of grains; in the top row neighbours stand 0 to ``max_gap_px`` apart."""
