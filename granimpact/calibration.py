@@ -74,6 +74,7 @@ from granimpact.formats import (
     surface_crossing_s,
     write_json,
 )
+from granimpact.kinematics import autocorrelation_time
 from granimpact.validation import whole
 
 __all__ = ["DEFAULT_BOUNDS", "DEFAULT_PARAMS", "LOG_SCALED", "MARGIN_S", "PARAMETERS",
@@ -451,25 +452,6 @@ def trial_loss(exp: dict, folders) -> dict:
 
 
 # ------------------------------------------------------------------ the bed's randomness
-def _tau(dev: np.ndarray) -> float:
-    """Integrated autocorrelation time, in samples, of deviation curves (rows).
-
-    The autocorrelation is not centred (a deviation that persists over the window is
-    one number, not many) and summed while it stays positive (the initial positive
-    sequence); 1 for white noise, the curve's length for a constant offset.
-    """
-    c0 = float(np.sum(dev * dev))
-    if c0 <= 0:
-        return 1.0
-    tau = 1.0
-    for k in range(1, dev.shape[1]):
-        r = float(np.sum(dev[:, :-k] * dev[:, k:])) / c0
-        if r <= 0:
-            break
-        tau += 2.0 * r
-    return tau
-
-
 #: Bed seeds the bed's randomness is measured on, at least (the calibration's seeds and
 #: more, at the first trial's values): with two, the variance of a deviation that
 #: persists over the window rests on about one number.
@@ -484,8 +466,9 @@ def realization(exp: dict, runs: list, trial_seeds: int) -> dict | None:
     of a bed the calibration never runs, and a trial's mean another, of its
     ``trial_seeds`` seeds: their difference scatters by ``s^2 (1 + 1/trial_seeds)``
     beyond the tracking's errors, s^2 the variance between seeds (mean over the
-    window). Its integrated autocorrelation time over the samples (:func:`_tau`, on
-    the seeds' deviations from their mean) says how many independent samples the
+    window). Its integrated autocorrelation time over the samples
+    (:func:`granimpact.kinematics.autocorrelation_time`, on the seeds' deviations from
+    their mean) says how many independent samples the
     window holds: ``n_eff = samples / tau``, with the tracking's white errors
     shortening tau in proportion to their share of the variance.
 
@@ -513,7 +496,7 @@ def realization(exp: dict, runs: list, trial_seeds: int) -> dict | None:
     for q, s2, track in (("y", s2y, exp["sy_track"]), ("v", s2v, exp["sv_track"])):
         dev = np.concatenate([(a - a.mean(0)) for a in
                               (ys if q == "y" else vs for ys, vs in runs)])
-        tau = _tau(dev)
+        tau = autocorrelation_time(dev)
         t2 = float(np.mean(track ** 2)) if exp["errors"] else 0.0  # no errors: none known
         share = k * s2 / (k * s2 + t2) if k * s2 + t2 > 0 else 0.0
         out[f"tau_{q}"] = 1.0 + share * (tau - 1.0)

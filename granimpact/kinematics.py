@@ -218,6 +218,28 @@ def fit_free_fall(frames, bottom_px, *, surface_y_px, surface_err_px=0.0, guard_
     )
 
 
+def autocorrelation_time(dev) -> float:
+    """Integrated autocorrelation time, in samples, of deviations (one curve, or curves as rows).
+
+    The autocorrelation is not centred (a deviation that persists over the curve is
+    one number, not many; pass residuals about a fit for the usual centred one) and
+    summed while it stays positive (Geyer's initial positive sequence); 1 for white
+    noise, the curve's length for a constant offset. The number of consecutive
+    samples that count as one independent sample in a mean's error.
+    """
+    dev = np.atleast_2d(np.asarray(dev, dtype=float))
+    c0 = float(np.sum(dev * dev))
+    if c0 <= 0:
+        return 1.0
+    tau = 1.0
+    for k in range(1, dev.shape[1]):
+        r = float(np.sum(dev[:, :-k] * dev[:, k:])) / c0
+        if r <= 0:
+            break
+        tau += 2.0 * r
+    return tau
+
+
 def default_savgol_window(fps):
     """The default Savitzky-Golay window: about 10 ms of frames, odd, at least 7."""
     n = int(round(0.01 * fps))

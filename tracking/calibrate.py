@@ -17,6 +17,8 @@ from dataclasses import dataclass, replace
 import cv2
 import numpy as np
 
+from granimpact.kinematics import autocorrelation_time
+
 
 @dataclass(frozen=True)
 class Surface:
@@ -262,33 +264,11 @@ def _find_surface(frame, *, exclude_x=None, below_y=None, top_rows=None):
     slope, icpt = np.polyfit(xs - xs.mean(), tops, 1)
     resid = tops - (icpt + slope * (xs - xs.mean()))
     return Surface(ok=True, y_px=float(tops.mean()), roughness_px=float(resid.std()),
-                   correlation_columns=_correlation_length(resid),
+                   correlation_columns=autocorrelation_time(resid),
                    n_columns=int(len(tops)), tilt_deg=float(np.degrees(np.arctan(slope))),
                    x_mean_px=float(xs.mean()), confidence=float(len(tops)) / w,
                    texture_ratio=ratio, background=float(np.median(back)),
                    noise=raw_noise, threshold=thresh)
-
-
-def _correlation_length(r, max_lag=200) -> float:
-    """Integrated autocorrelation time of a sequence, in steps (at least 1).
-
-    ``1 + 2 sum rho(L)`` over the lags up to the first whose correlation is not
-    positive (Geyer's initial positive sequence, one lag at a time): the
-    number of consecutive values that count as one independent value in a
-    mean's error.
-    """
-    r = np.asarray(r, float) - np.mean(r)
-    n = len(r)
-    var = float(np.dot(r, r)) / max(n, 1)
-    if n < 8 or var <= 0:
-        return 1.0
-    tau = 1.0
-    for lag in range(1, min(max_lag, n // 4)):
-        rho = float(np.dot(r[:-lag], r[lag:])) / (n * var)
-        if rho <= 0:
-            break
-        tau += 2.0 * rho
-    return tau
 
 
 def _column_tops(sd, d, first, cols, start, thresh, *, noise=0.0, depth=5, passes=2):

@@ -71,8 +71,8 @@ the identity where all of it is) moves by :math:`J d` when the estimate
 moves by :math:`d`; each step is taken :math:`(I - J)^{-1}` times as far
 (at most 5 times), until the estimate moves less than ``tol`` (0.01 px).
 How much the measured directions hold the centre is reported as the share
-of a whole edge's hold, :math:`I - J` at the end: its smaller eigenvalue
-(``measured``) and its diagonal (``measured_x``, ``measured_y``). A disk cut
+of a whole edge's hold, the diagonal of :math:`I - J` at the end
+(``measured_x``, ``measured_y``). A disk cut
 in half by the frame's edge holds about half in each direction; one whose
 sides and bottom lie among grains of its own grey holds its row (the top of
 its edge) better than its column.
@@ -129,17 +129,13 @@ class Refined:
         (1 for a disk fully in view against any distinct surroundings).
     in_frame_frac : float
         Fraction of the edge band inside the image.
-    measured : float
-        The share of the whole edge's hold on the centre that the measured
-        directions carry, in the direction they hold least (the smaller
-        eigenvalue of ``I - J``, ``J`` the share filled with the model disk):
-        1 for a disk whose edge is measured all round, about 0.5 for one cut
-        in half by the frame's edge, 0 where the centre is held in some
-        direction only by the estimate it started from.
     measured_x, measured_y : float
-        The same share along the image's x and y (``1 - J_xx``, ``1 - J_yy``):
-        how much of the centre's column, and of its row (the depth), the
-        measured directions hold.
+        The share of the whole edge's hold on the centre's column, and on its
+        row (the depth), that the measured directions carry (``1 - J_xx``,
+        ``1 - J_yy``, ``J`` the share filled with the model disk): 1 for a disk
+        whose edge is measured all round, about 0.5 for one cut in half by the
+        frame's edge, 0 where the centre is held along that axis only by the
+        estimate it started from.
     iterations : int
     """
 
@@ -148,7 +144,6 @@ class Refined:
     radius: float
     contrast_frac: float
     in_frame_frac: float
-    measured: float
     measured_x: float
     measured_y: float
     iterations: int
@@ -397,8 +392,6 @@ def refine_disk(frame, x, y, radius, *, blur=0.0, min_contrast=10.0, n_bins=48,
     # the area of the disk as measured (the directions set aside as off the circle count
     # as seen: the known radius is measured by this area, so it must not hold it)
     area_r = float(np.sqrt(max(m.sum() + gained, 0.0) / np.pi))
-    measured = float(max(np.linalg.eigvalsh(np.eye(2) - follow)[0], 0.0))
     return Refined(x=cx + x0, y=cy + y0, radius=area_r, contrast_frac=cfrac,
-                   in_frame_frac=vfrac, measured=measured,
-                   measured_x=float(max(1.0 - follow[0, 0], 0.0)),
+                   in_frame_frac=vfrac, measured_x=float(max(1.0 - follow[0, 0], 0.0)),
                    measured_y=float(max(1.0 - follow[1, 1], 0.0)), iterations=iterations)

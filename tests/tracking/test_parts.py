@@ -125,10 +125,10 @@ def test_refine_measured_shares():
     top of the edge has contrast (a disk whose sides and bottom match the surroundings)."""
     x, y, r = 50.3, 44.6, 17.3
     whole = refine_disk(_disk_image(x, y, r), 50.0, 45.0, r, min_contrast=20)
-    assert whole.measured == pytest.approx(1.0, abs=1e-6)
     assert whole.measured_x == pytest.approx(1.0, abs=1e-6)
+    assert whole.measured_y == pytest.approx(1.0, abs=1e-6)
     cut = refine_disk(_disk_image(x, 0.3, r), 50.0, 0.0, r, min_contrast=20)
-    assert 0.4 < cut.measured < 0.6 and 0.4 < cut.measured_y < 0.6
+    assert 0.4 < cut.measured_x < 0.6 and 0.4 < cut.measured_y < 0.6
     img = _disk_image(x, y, r)
     yy, _ = np.mgrid[0:90, 0:100]
     img[yy > y - 0.5 * r] = 40.0  # below the top of the disk: its own grey
@@ -140,7 +140,7 @@ def test_refine_measured_shares():
 def test_surface_correlation_length():
     """One independent top per grain: tops constant over blocks of w columns have an
     integrated autocorrelation time of about w columns; independent tops about 1."""
-    from tracking.calibrate import _correlation_length
+    from granimpact.kinematics import autocorrelation_time as _correlation_length
 
     rng = np.random.default_rng(0)
     assert _correlation_length(rng.normal(size=4000)) == pytest.approx(1.0, abs=0.3)
