@@ -195,7 +195,8 @@ def identify(out: Path, *, preset: str, budget: int, seeds: int, v0: float, wind
         rows.append(_row(point, cal, t1))
         _say(t0, json.dumps(rows[-1]))
     print("| truth mu, gamma_s | found mu (1 sigma; 2 sigma) | found gamma_s (1 sigma; 2 sigma) "
-          "| inside 1 sigma | inside 2 sigma | loss at best / rise | paper's values' loss |")
+          "| inside 1 sigma | inside 2 sigma | loss at best / rise | paper's values' loss "
+          "| edge trials |")
     yn = {True: "yes", False: "no"}
     for r in rows:
         m, g = r["mu"], r["gamma_s_per_s"]
@@ -206,7 +207,7 @@ def identify(out: Path, *, preset: str, budget: int, seeds: int, v0: float, wind
               f"{g['interval_2sigma'][1]:.3g}) | {yn[m['truth_inside']]}, "
               f"{yn[g['truth_inside']]} | {yn[m['truth_inside_2sigma']]}, "
               f"{yn[g['truth_inside_2sigma']]} | {r['loss_at_best']:.3g} / {r['rise']:.2g} | "
-              f"{r['paper_loss']:.3g} |")
+              f"{r['paper_loss']:.3g} | {r['edge_trials']} |")
 
 
 def _row(point: dict, cal: dict, t1: float) -> dict:
@@ -215,7 +216,9 @@ def _row(point: dict, cal: dict, t1: float) -> dict:
            "method": cal["uncertainty_method"], "loss_at_best": cal["loss_at_best"],
            "noise": cal["noise"]["loss"], "rise": cal["noise"]["rise"],
            "realization": cal["noise"]["realization"], "caution": cal["caution"],
-           "paper_loss": first["loss"], "paper_params": first["params"]}
+           "paper_loss": first["loss"], "paper_params": first["params"],
+           "edge_trials": sum(t["kind"] == "edge" for t in cal["trials"]),
+           "runs": len({k for t in cal["trials"] for k in t.get("run_keys", [])})}
     for k, truth in point.items():
         u = cal["uncertainty"][k]
         lo, hi = u["interval"]

@@ -363,7 +363,8 @@ def _calibrate(args) -> int:
     r = calibration.calibrate(args.tracked, **keywords(args))
     fitted = ", ".join(
         f"{calibration._short(k)} = {r['parameters'][k]:.4g}"
-        + (f" +- {r['uncertainty'][k]['sigma']:.2g}" if r["uncertainty"][k]["sigma"] else "")
+        + (" ({:.3g} to {:.3g})".format(*r["uncertainty"][k]["interval"])
+           if r["uncertainty"][k]["sigma"] else "")
         for k in r["fitted"])
     n = sum(t["kind"] == "search" for t in r["trials"])
     e = r["loss"].get("expected") or {}

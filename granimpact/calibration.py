@@ -36,16 +36,20 @@ How a calibration works (docs/calibration.md has the evidence):
   standard error of those, ``std / sqrt(seeds)``, is the seed-to-seed noise of
   the trial's loss. Its median over the best trials is the calibration's noise
   level near the minimum (:func:`_noise_near_best`).
-- **Uncertainty.** A quadratic in the (log-scaled) parameters is fitted by
-  least squares to the best trials; one standard deviation is where it has risen
-  from its minimum by ``rise = 1/n_eff_y + 1/n_eff_v + noise`` (the
-  experiment's realisation, n_eff the window's independent samples, and the
-  trials' noise): ``sigma_i = sqrt(2 rise (H^-1)_ii)``. Where the quadratic has
-  no minimum (too few trials, a flat or saddle surface), the range of the trials
-  within ``rise`` of the best is reported instead, and the method says so.
-- **The best point** is the quadratic's minimum when it lies inside the bounds,
-  else the best trial; it is then run once more on the same seeds (the
-  ``check`` trial), so the loss at the best point is measured, not inferred.
+- **Uncertainty.** The bed's randomness is measured again where the answer is,
+  pooled over the best trials' seeds (:func:`_realization_near_best`), and every
+  loss weighed by it. A surrogate of the loss (a Gaussian process of log(loss),
+  scikit-learn) is fitted to the trials; each parameter's profile (the
+  surrogate's minimum over the others) gives its interval: one standard
+  deviation where it has risen from the minimum by ``rise = 1/n_eff_y +
+  1/n_eff_v + noise`` (the experiment's realisation, n_eff the window's
+  independent samples, and the trials' noise). :data:`EDGE_ROUNDS` rounds of
+  ``edge`` trials where the surrogate puts the intervals' ends measure them.
+  With too few trials the range of the trials within ``rise`` of the best is
+  reported instead, and the method says so.
+- **The best point** is the surrogate's minimum; it is then run once more on the
+  same seeds (the ``check`` trial), so the loss at the best point is measured,
+  not inferred.
 """
 
 from __future__ import annotations
@@ -79,7 +83,7 @@ from granimpact.validation import whole
 
 __all__ = ["DEFAULT_BOUNDS", "DEFAULT_PARAMS", "LOG_SCALED", "MARGIN_S", "PARAMETERS",
            "WINDOW_S", "calibrate", "check_same_bed", "contact_from", "draw_calibration",
-           "parse_bounds",
+           "edge_points", "parse_bounds",
            "parse_params", "predict", "read_calibration", "setup_of", "stable_limit",
            "trial_loss", "uncertainty", "with_params_from"]
 
@@ -336,11 +340,17 @@ def _weighting(exp: dict, real: dict | None) -> str:
     if real is None:
         return exp["weighting"] + "; the bed's randomness not measured (its runs failed)"
     spread = (f"the bed's randomness (the seeds' spread, {real['y_spread_m'] * 1e3:.3g} mm "
-              f"in y and {real['v_spread_m_s'] * 100:.3g} cm/s in v, measured on "
-              f"{real['measured_on']} seeds at the first trial's values)")
+              f"in y and {real['v_spread_m_s'] * 100:.3g} cm/s in v, measured "
+              f"{_where(real)})")
     if exp["errors"]:
         return f"{exp['weighting']} and {spread}, in quadrature"
     return f"{spread} alone (the table has no y_err_m / v_err_m_s columns)"
+
+
+def _where(real: dict) -> str:
+    if real.get("where"):
+        return f"on {real['measured_on']} seeds each of {real['where']}"
+    return f"on {real['measured_on']} seeds at the first trial's values"
 
 
 def _expected(real: dict | None) -> dict:
@@ -364,8 +374,8 @@ def _caution(result: dict, exp: dict) -> str:
     bed that left 3 of 6 known values outside them, docs/calibration.md). With it
     measured, a loss at the best point well above what a model fitting within the
     errors gives (:data:`MISFIT_SD`) says the search has not found the minimum or
-    the model misses the drop. An interval from the bracket of trials (no quadratic
-    minimum) is said to be one.
+    the model misses the drop. An interval from the bracket of trials (too few for
+    the surrogate) is said to be one.
     """
     real = result["noise"]["realization"]
     if real is None:
@@ -382,12 +392,10 @@ def _caution(result: dict, exp: dict) -> str:
                 "this drop beyond those; the intervals hold neither; look at the overlay and "
                 "the landscape")
     if result.get("uncertainty_method") == "bracket":
-        return ("the quadratic had no minimum, so each interval is only the range of the "
+        return ("too few trials for the surrogate, so each interval is only the range of the "
                 "trials within the loss's rise of the best, not a statistical interval: along "
                 "a valley where the parameters trade against each other it spans only the "
-                "trials run there (on three known points of the paper's bed such brackets "
-                "held 1 of 6 known values within one sigma, 4 within two); read the two-sigma "
-                "interval and the landscape")
+                "trials run there; read the two-sigma interval and the landscape")
     return ""
 
 
@@ -532,86 +540,132 @@ def _from_unit(key, u, bounds):
     return lo + u * (hi - lo)
 
 
+#: Grid points per parameter of the profile over the surrogate (p fitted parameters):
+#: the profile's resolution, 0.5% of the range for two.
+PROFILE_GRID = {1: 2001, 2: 201, 3: 51, 4: 25}
+
+#: Rounds of ``edge`` trials: after the search, trials where the surrogate puts the
+#: ends of each one-sigma interval, so that the ends are measured, not extrapolated.
+EDGE_ROUNDS = 3
+
+#: Edge trials closer than this (unit coordinates) to a trial run before are not run.
+EDGE_MIN_DISTANCE = 0.02
+
+
+def _surrogate(U: np.ndarray, L: np.ndarray, noise: np.ndarray):
+    """A Gaussian process of log(loss) over the unit-scaled parameters: scikit-learn's
+    ``GaussianProcessRegressor``, a Matern-5/2 kernel with one length per parameter and
+    a fitted white noise, each trial's own seed noise (``loss_noise / loss``, the
+    log's standard error) added to its variance. Its hyperparameters are fitted by
+    marginal likelihood (4 restarts, seeded: the same trials give the same surface).
+    Returns a function of unit points (n, p) -> predicted loss."""
+    from sklearn.exceptions import ConvergenceWarning
+    from sklearn.gaussian_process import GaussianProcessRegressor
+    from sklearn.gaussian_process.kernels import ConstantKernel, Matern, WhiteKernel
+
+    z = np.log(np.maximum(L, 1e-12))
+    mean, scale = float(z.mean()), float(z.std()) or 1.0
+    sd = np.minimum(noise / L, 1.0) / scale
+    p = U.shape[1]
+    kernel = (ConstantKernel(1.0, (1e-2, 1e2))
+              * Matern(length_scale=np.full(p, 0.3), length_scale_bounds=(0.02, 10.0), nu=2.5)
+              + WhiteKernel(1e-2, (1e-6, 1.0)))
+    gp = GaussianProcessRegressor(kernel, alpha=sd ** 2 + 1e-10, n_restarts_optimizer=4,
+                                  random_state=0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ConvergenceWarning)
+        gp.fit(U, (z - mean) / scale)
+    return lambda X: np.exp(mean + scale * gp.predict(X))
+
+
+def _profile(done: list, params: tuple, bounds: dict) -> dict:
+    """The profile of the surrogate's loss along each parameter: its minimum over the
+    others at each value, on a grid (:data:`PROFILE_GRID`)."""
+    p = len(params)
+    done = sorted(done, key=lambda t: (t["loss"], t["number"]))  # one order, one surface
+    U = np.array([[_to_unit(k, t["params"][k], bounds) for k in params] for t in done])
+    L = np.array([t["loss"] for t in done])
+    noise = np.array([t.get("loss_noise") or 0.0 for t in done])
+    f = _surrogate(U, L, noise)
+    g = np.linspace(0.0, 1.0, PROFILE_GRID.get(p, 15))
+    G = np.stack(np.meshgrid(*([g] * p), indexing="ij"), -1).reshape(-1, p)
+    S = np.concatenate([f(G[i:i + 50_000]) for i in range(0, len(G), 50_000)])
+    j = int(np.argmin(S))
+    return {"grid": g, "points": G, "loss": S, "best": G[j], "min": float(S[j]),
+            "surrogate": f}
+
+
+def _region_ends(prof: dict, level: float, params: tuple) -> tuple:
+    """Each parameter's range (unit) where its profile is within ``level`` of the
+    surrogate's minimum, and at each end the grid point of least loss there (where
+    the valley ends, along that parameter)."""
+    inside = prof["loss"] <= prof["min"] + level
+    pts, loss = prof["points"][inside], prof["loss"][inside]
+    ranges, ends = [], []
+    for i in range(len(params)):
+        lo, hi = float(pts[:, i].min()), float(pts[:, i].max())
+        ranges.append((lo, hi))
+        for u in (lo, hi):
+            at = np.flatnonzero(pts[:, i] == u)
+            ends.append(pts[at[np.argmin(loss[at])]])
+    return ranges, ends
+
+
 def uncertainty(trials: list, params: tuple, bounds: dict, rise: float | None) -> dict:
     """The best point and each parameter's uncertainty from the trials' losses.
 
-    A full quadratic in the unit-scaled parameters (log10 for :data:`LOG_SCALED`)
-    is fitted by least squares to the best ``3 (p + 1)(p + 2) / 2`` trials (p
-    parameters). With a positive-definite Hessian H, one standard deviation is
-    where the loss has risen by ``rise`` from its minimum: ``sigma_i = sqrt(2 rise
-    (H^-1)_ii)``, two where it has risen by ``4 rise`` (``method="quadratic"``).
-    Otherwise, the range of the trials within ``rise`` (and ``4 rise``) of the best
+    A surrogate of the loss (:func:`_surrogate`, a Gaussian process of log(loss)
+    over the unit-scaled parameters, log10 for :data:`LOG_SCALED`) is fitted to
+    every finished ``search`` and ``edge`` trial; the best point is its minimum, and
+    the loss's profile along each parameter (the surrogate's minimum over the others
+    at each value) gives the interval: one standard deviation where the profile has
+    risen by ``rise`` from the minimum, two where it has risen by ``4 rise``
+    (``method="profile"``). For a quadratic loss that is ``sqrt(2 rise (H^-1)_ii)``;
+    along a curved valley of traded parameters it follows the valley. With fewer
+    than ``(p + 1)(p + 2) / 2 + 2`` trials (p parameters), or no rise, the range of
+    the trials within ``rise`` (and ``4 rise``) of the best is reported instead
     (``method="bracket"``).
 
     Returns
     -------
     dict
-        ``method``, ``best`` {keyword: value}, ``sigma`` {keyword: value, in the
-        parameter's unit, linearised}, ``interval`` {keyword: [low, high]: one
-        sigma}, ``interval_2sigma``, ``reason`` (why the quadratic was not used,
-        or "").
+        ``method``, ``best`` {keyword: value}, ``sigma`` {keyword: half the
+        one-sigma interval, in the parameter's unit}, ``interval`` {keyword: [low,
+        high]: one sigma}, ``interval_2sigma``, ``clipped`` (the parameters whose
+        one-sigma interval reaches a bound), ``edges`` (the points that hold the
+        one-sigma intervals' ends: where the surrogate says the valley ends),
+        ``reason`` (why the profile was not used, or "").
     """
-    done = sorted((t for t in trials if t.get("loss") is not None and t["kind"] == "search"),
-                  key=lambda t: t["loss"])
+    done = sorted((t for t in trials if t.get("loss") is not None
+                   and t["kind"] in ("search", "edge")), key=lambda t: t["loss"])
     if not done:
         raise InputError("no trial finished: every run failed (errors in DIR/sweep/sweep.json).")
     p = len(params)
     need = (p + 1) * (p + 2) // 2
     best_trial = done[0]
-    reason = ""
     if len(done) >= need + 2 and rise and rise > 0:
-        use = done[: max(3 * need, need + 2)]
-        U = np.array([[_to_unit(k, t["params"][k], bounds) for k in params] for t in use])
-        L = np.array([t["loss"] for t in use])
-        cols = [np.ones(len(U))] + [U[:, i] for i in range(p)] + [
-            U[:, i] * U[:, j] for i in range(p) for j in range(i, p)]
-        A = np.stack(cols, 1)
-        coef, *_ = np.linalg.lstsq(A, L, rcond=None)
-        b = coef[1:1 + p]
-        H = np.zeros((p, p))
-        idx = 1 + p
-        for i in range(p):
-            for j in range(i, p):
-                if i == j:
-                    H[i, i] = 2 * coef[idx]
-                else:
-                    H[i, j] = H[j, i] = coef[idx]
-                idx += 1
-        eig = np.linalg.eigvalsh(H)
-        if np.all(eig > 0):
-            u0 = np.linalg.solve(H, -b)
-            inv = np.linalg.inv(H)
-            su = np.sqrt(2 * rise * np.diag(inv))
-            inside = bool(np.all((u0 >= 0) & (u0 <= 1)))
-            centre = u0 if inside else np.array(
-                [_to_unit(k, best_trial["params"][k], bounds) for k in params])
-            best, sigma, interval, two = {}, {}, {}, {}
-            clipped = []
-            for i, k in enumerate(params):
-                val = _from_unit(k, float(centre[i]), bounds)
-                lo = _from_unit(k, float(centre[i] - su[i]), bounds)
-                hi = _from_unit(k, float(centre[i] + su[i]), bounds)
-                best[k], sigma[k] = val, 0.5 * (hi - lo)
-                interval[k] = [max(lo, bounds[k][0]), min(hi, bounds[k][1])]
-                two[k] = [max(_from_unit(k, float(centre[i] - 2 * su[i]), bounds),
-                              bounds[k][0]),
-                          min(_from_unit(k, float(centre[i] + 2 * su[i]), bounds),
-                              bounds[k][1])]
-                if interval[k] != [lo, hi]:
-                    clipped.append(k)
-            return {"method": "quadratic", "best": best, "sigma": sigma, "interval": interval,
-                    "interval_2sigma": two, "clipped": clipped,
-                    "best_from": "the quadratic's minimum" if inside else
-                    "the best trial (the quadratic's minimum lies outside the bounds)",
-                    "reason": "", "trials_fitted": len(use),
-                    "hessian_unit": H.tolist(), "fit": coef.tolist()}
-        reason = (f"the quadratic fitted to the best {len(use)} trials has no minimum "
-                  f"(Hessian eigenvalues {', '.join(f'{e:.3g}' for e in eig)})")
-    elif not rise:
+        prof = _profile(done, params, bounds)
+        one, ends = _region_ends(prof, rise, params)
+        two, _ = _region_ends(prof, 4 * rise, params)
+        best, sigma, interval, interval2, clipped = {}, {}, {}, {}, []
+        for i, k in enumerate(params):
+            best[k] = _from_unit(k, float(prof["best"][i]), bounds)
+            interval[k] = [_from_unit(k, u, bounds) for u in one[i]]
+            interval2[k] = [_from_unit(k, u, bounds) for u in two[i]]
+            sigma[k] = 0.5 * (interval[k][1] - interval[k][0])
+            if one[i][0] <= 0.0 or one[i][1] >= 1.0:
+                clipped.append(k)
+        edges = [{k: _from_unit(k, float(u[i]), bounds) for i, k in enumerate(params)}
+                 for u in ends]
+        return {"method": "profile", "best": best, "sigma": sigma, "interval": interval,
+                "interval_2sigma": interval2, "clipped": clipped, "edges": edges,
+                "best_from": "the surrogate's minimum", "reason": "",
+                "trials_fitted": len(done), "surrogate_min": prof["min"]}
+    if not rise:
         reason = ("no rise to measure against (the bed's randomness not measured, and one "
                   "seed per trial)")
     else:
-        reason = f"{len(done)} finished trial(s); the quadratic needs {need + 2} or more"
+        reason = f"{len(done)} finished trial(s); the profile needs {need + 2} or more"
     near = [t for t in done if t["loss"] <= best_trial["loss"] + (rise or 0.0)]
     near2 = [t for t in done if t["loss"] <= best_trial["loss"] + 4 * (rise or 0.0)]
     best, sigma, interval, two = {}, {}, {}, {}
@@ -622,8 +676,8 @@ def uncertainty(trials: list, params: tuple, bounds: dict, rise: float | None) -
         two[k] = [min(t["params"][k] for t in near2), max(t["params"][k] for t in near2)]
         sigma[k] = 0.5 * (interval[k][1] - interval[k][0]) if len(near) > 1 else None
     return {"method": "bracket", "best": best, "sigma": sigma, "interval": interval,
-            "interval_2sigma": two, "best_from": "the best trial", "reason": reason,
-            "trials_fitted": len(near)}
+            "interval_2sigma": two, "clipped": [], "edges": [], "best_from": "the best trial",
+            "reason": reason, "trials_fitted": len(near)}
 
 
 # ------------------------------------------------------------------ one calibration
@@ -855,7 +909,7 @@ step: at dt = 5e-06 s the lightest contact (4.9e-05 kg grains) is stable only fo
         finally:
             if bar is not None:
                 bar.close()
-        return _finish(plan, trials, out, settings, run_kw, real)
+        return _finish(plan, trials, out, settings, run_kw, real, progress)
 
 
 class _Connection:
@@ -971,29 +1025,110 @@ def _save_trials(out: Path, settings: dict, trials: list, real: dict | None) -> 
 
 def _noise_near_best(trials: list, p: int) -> float | None:
     """The seed-to-seed noise of the loss near its minimum: the median of the trials'
-    ``loss_noise`` over the best ``(p + 1)(p + 2) / 2 + 2`` (the fewest a quadratic in
-    p parameters is fitted to). The noise grows with the loss (on the paper's bed from
-    0.5-0.8 at the best trials to 6 over all of them), and it is trials near the
-    minimum that the uncertainty compares."""
-    done = sorted((t for t in trials if t["kind"] == "search" and t.get("loss") is not None
+    ``loss_noise`` over the best ``(p + 1)(p + 2) / 2 + 2`` (the fewest the surrogate
+    is fitted to, for p parameters). The noise grows with the loss (on a known point of
+    the paper's bed, a median of 0.20 over the best trials, 1.3 over all of them), and
+    it is trials near the minimum that the uncertainty compares."""
+    done = sorted((t for t in trials if t["kind"] != "check" and t.get("loss") is not None
                    and t.get("loss_noise") is not None), key=lambda t: t["loss"])
     near = done[: (p + 1) * (p + 2) // 2 + 2]
     return float(np.median([t["loss_noise"] for t in near])) if near else None
 
 
+def _realization_near_best(plan: _Plan, trials: list, out: Path,
+                           real: dict | None) -> dict | None:
+    """The bed's randomness where the answer is: the seeds' spread pooled over the best
+    ``(p + 1)(p + 2) / 2 + 2`` trials (their own runs: nothing more is run). It is what
+    the experiment's own realisation scatters by near the best point, and it can differ
+    much from the spread at the first trial's values, which weighs the search (on the
+    paper's bed, 0.6 mm and 2.5 cm/s at the paper's values, 1.6-2.0 mm and 3.3-4.6
+    cm/s along the valley of good fits: docs/calibration.md). ``real`` (the search's) is kept where
+    the best trials hold fewer seeds' differences than it was measured on."""
+    p = len(plan.params)
+    done = sorted((t for t in trials if t.get("state") == "finished" and t["kind"] != "check"
+                   and len(t.get("loss_per_seed") or ()) > 1), key=lambda t: t["loss"])
+    near = done[: (p + 1) * (p + 2) // 2 + 2]
+    if real is not None and len(near) * (len(plan.seeds) - 1) < real["measured_on"] - 1:
+        return real
+    runs = []
+    for t in near:
+        ys, vs = zip(*(_sim_at(f, plan.exp) for f in _folders(out, plan.configs(t["params"]))))
+        runs.append((np.array(ys), np.array(vs)))
+    new = realization(plan.exp, runs, len(plan.seeds))
+    if new is None:
+        return real
+    new["trials"] = [t["number"] for t in near]
+    new["where"] = f"the best {len(near)} trials"
+    return new
+
+
+def edge_points(trials: list, params: tuple, bounds: dict, rise: float | None) -> list:
+    """The next edge round's points: those that hold the one-sigma intervals' ends
+    (:func:`uncertainty`'s ``edges``), less any within :data:`EDGE_MIN_DISTANCE` (unit
+    coordinates) of a trial run before or of another of them; none where the
+    uncertainty is a bracket."""
+    ran = [np.array([_to_unit(k, t["params"][k], bounds) for k in params])
+           for t in trials if t["kind"] != "check"]
+    new = []
+    for point in uncertainty(trials, params, bounds, rise)["edges"]:
+        u = np.array([_to_unit(k, point[k], bounds) for k in params])
+        if min(np.linalg.norm(u - r) for r in ran) >= EDGE_MIN_DISTANCE:
+            ran.append(u)
+            new.append(dict(point))
+    return new
+
+
+def _edge_trials(plan: _Plan, trials: list, out: Path, settings: dict, run_kw: _Connection,
+                 rise: float | None, real: dict | None, progress: bool) -> None:
+    """:data:`EDGE_ROUNDS` rounds of trials where the surrogate puts the ends of the
+    one-sigma intervals (``kind="edge"``, appended to ``trials``): each end is then a
+    measured loss, and the surrogate is fitted again with it, so an interval that
+    stopped short of a valley's unexplored length grows, and one the surrogate
+    stretched shrinks."""
+    from tqdm.auto import tqdm
+
+    bar = tqdm(total=EDGE_ROUNDS, desc="edges", unit="round", file=sys.stderr,
+               disable=None if progress else True)
+    try:
+        for _ in range(EDGE_ROUNDS):
+            new = [{"number": len(trials) + i, "kind": "edge", "params": point,
+                    "state": "pending"}
+                   for i, point in enumerate(edge_points(trials, plan.params, plan.bounds,
+                                                         rise))]
+            if not new:
+                break
+            _run_trials(plan, new, out, run_kw)
+            trials += new
+            _save_trials(out, settings, trials, real)
+            bar.update(1)
+    finally:
+        bar.close()
+
+
 def _finish(plan: _Plan, trials: list, out: Path, settings: dict,
-            run_kw: _Connection, real: dict | None) -> dict:
-    """The check trial at the best point, calibration.json, the figures and the page."""
-    noise = _noise_near_best(trials, len(plan.params))
-    # one standard deviation: the experiment's own realisation (delta) and the trials'
-    # seed-to-seed noise, which moves the fitted surface, added
-    rise = (noise or 0.0) + (real["delta"] if real else 0.0) or None
+            run_kw: _Connection, real: dict | None, progress: bool = False) -> dict:
+    """The bed's randomness near the best trials, the edge trials, the check trial at
+    the best point, calibration.json, the figures and the page."""
+    searched = real
+    near = _realization_near_best(plan, trials, out, real)
+    if near is not real:
+        _reweigh(plan, trials, out, near)
+    real = near
+
+    def rise_now():
+        # one standard deviation: the experiment's own realisation (delta) and the
+        # trials' seed-to-seed noise, which moves the fitted surface, added
+        noise = _noise_near_best(trials, len(plan.params))
+        return noise, (noise or 0.0) + (real["delta"] if real else 0.0) or None
+
+    _edge_trials(plan, trials, out, settings, run_kw, rise_now()[1], searched, progress)
+    noise, rise = rise_now()
     unc = uncertainty(trials, plan.params, plan.bounds, rise)
     check = {"number": len(trials), "kind": "check", "params": dict(unc["best"]),
              "state": "pending"}
     _run_trials(plan, [check], out, run_kw)
     trials = trials + [check]
-    _save_trials(out, settings, trials, real)
+    _save_trials(out, settings, trials, searched)
     if check["state"] != "finished":
         raise InputError(f"the check run at the best point failed ({check['error']}); the "
                          f"{_n_search(trials)} trials are kept in {out / TRIALS_FILE}.")
@@ -1013,13 +1148,13 @@ def _finish(plan: _Plan, trials: list, out: Path, settings: dict,
         "uncertainty_method": unc["method"], "uncertainty_reason": unc["reason"],
         "best_from": unc["best_from"], "loss_at_best": check["loss"],
         "loss_noise_at_best": check.get("loss_noise"),
-        "best_trial": min((t for t in trials if t["kind"] == "search" and t.get("loss")
-                           is not None), key=lambda t: t["loss"]),
+        "best_trial": min((t for t in trials if t["kind"] in ("search", "edge")
+                           and t.get("loss") is not None), key=lambda t: t["loss"]),
         "noise": {"loss": noise, "how": "median over the best (p + 1)(p + 2)/2 + 2 trials of "
                   "the standard error of their per-seed losses (std / sqrt(seeds))",
                   "y_spread_m": float(np.median(spreads)) if spreads else None,
                   "v_spread_m_s": float(np.median(vspreads)) if vspreads else None,
-                  "realization": real, "rise": rise,
+                  "realization": real, "realization_search": searched, "rise": rise,
                   "rise_how": "the loss's rise one standard deviation from its minimum: "
                               "realization.delta (the experiment's own realisation of the "
                               "bed) + loss (the trials' seed-to-seed noise)"},
@@ -1118,7 +1253,8 @@ def _landscape(plan: _Plan, result: dict):
     from compare.figures import new_figure
 
     params, trials = plan.params, [t for t in result["trials"]
-                                   if t["kind"] == "search" and t.get("loss") is not None]
+                                   if t["kind"] in ("search", "edge")
+                                   and t.get("loss") is not None]
     L = np.array([t["loss"] for t in trials])
     best = result["parameters"]
     unc = result["uncertainty"]
@@ -1142,10 +1278,26 @@ def _landscape(plan: _Plan, result: dict):
     n = len(pairs)
     fig = new_figure(min(3.6 * n + 0.8, 8.0), 3.3)
     axes = np.atleast_1d(fig.subplots(1, n))
+    rise = result["noise"].get("rise")
+    region = None
+    if len(params) == 2 and result["uncertainty_method"] == "profile" and rise:
+        region = _profile(trials, params, plan.bounds)  # the same trials: the same surface
     for ax, (i, j) in zip(axes, pairs):
         ki, kj = params[i], params[j]
         x = np.array([t["params"][ki] for t in trials])
         y = np.array([t["params"][kj] for t in trials])
+        if region is not None:
+            g = region["grid"]
+            gx = [_from_unit(ki, u, plan.bounds) for u in g]
+            gy = [_from_unit(kj, u, plan.bounds) for u in g]
+            Z = region["loss"].reshape(len(g), len(g)).T - region["min"]
+            cs = ax.contour(gx, gy, Z, levels=[rise, 4 * rise], colors=["C3", "C3"],
+                            linestyles=["-", "--"], linewidths=1)
+            ax.clabel(cs, fmt={rise: "1 sigma", 4 * rise: "2 sigma"}, fontsize=7)
+        edge = [t for t in trials if t["kind"] == "edge"]
+        if edge:
+            ax.plot([t["params"][ki] for t in edge], [t["params"][kj] for t in edge], "s",
+                    mfc="none", mec="k", ms=6, label="edge trials")
         sc = ax.scatter(x, y, c=np.log10(L), s=18, cmap="viridis")
         ax.errorbar([best[ki]], [best[kj]],
                     xerr=[[best[ki] - unc[ki]["interval"][0]], [unc[ki]["interval"][1] -

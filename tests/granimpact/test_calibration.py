@@ -26,6 +26,9 @@ from granimpact import cli
 from granimpact.errors import InputError, Note
 from granimpact.formats import read_run, read_sweep, surface_crossing_s, write_trajectory
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
+from calibration_coverage import PARAMS, coverage, realisations  # noqa: E402
+
 TRUTH = {"mu": 0.45, "gamma_s_per_s": 1.6e4}
 TINY = dict(preset="tiny", dt_s=5e-6, window_s=(0.0, 0.03),
             bounds="mu=0.2:0.8,gamma_s=3e3:3e4", seeds=2, progress=False)
@@ -90,19 +93,25 @@ def test_a_tiny_calibration_writes_its_files_and_every_trial(calibrated):
     # the unfitted parameters are the preset's; the fitted ones have an uncertainty
     assert r["parameters"]["k_N_per_m"] == simulate.get_preset("tiny").model.k_N_per_m
     assert set(r["uncertainty"]) == {"mu", "gamma_s_per_s"}
-    assert r["uncertainty_method"] in ("quadratic", "bracket")
+    assert r["uncertainty_method"] in ("profile", "bracket")
     assert r["noise"]["loss"] > 0 and r["noise"]["y_spread_m"] > 0
     assert r["loss_at_best"] == r["trials"][-1]["loss"]
     assert r["trials"][-1]["params"] == {k: r["parameters"][k] for k in r["fitted"]}
     assert r["setup"]["seeds"] == [0, 1] and r["setup"]["preset"]["name"] == "tiny"
     # a table without errors: weighed by the bed's randomness, measured on the first batch
-    real = r["noise"]["realization"]
+    # for the search, then on the best trials' own seeds for the uncertainty
+    first = r["noise"]["realization_search"]
     assert "randomness" in r["loss"]["weighting"] and "alone" in r["loss"]["weighting"]
-    assert real["seeds"] == 2 and real["measured_on"] == K.REALIZATION_SEEDS
-    assert real["params"] == search[0]["params"] and real["y_spread_m"] > 0
+    assert first["seeds"] == 2 and first["measured_on"] == K.REALIZATION_SEEDS
+    assert first["params"] == search[0]["params"] and first["y_spread_m"] > 0
+    assert json.loads((out / "trials.json").read_text())["realization"] == first
+    real = r["noise"]["realization"]
+    finished = {t["number"] for t in search if t["state"] == "finished"}
+    assert real["measured_on"] == 2 and real["sets"] == len(real["trials"]) == len(finished)
+    assert set(real["trials"]) == finished and real["y_spread_m"] > 0
+    assert "best" in r["loss"]["weighting"]
     assert 1 <= real["n_eff_y"] <= real["samples"] and 1 <= real["n_eff_v"] <= real["samples"]
     assert r["noise"]["rise"] == pytest.approx(r["noise"]["loss"] + real["delta"])
-    assert json.loads((out / "trials.json").read_text())["realization"] == real
     for k in r["fitted"]:
         one, two = r["uncertainty"][k]["interval"], r["uncertainty"][k]["interval_2sigma"]
         assert two[0] <= one[0] <= one[1] <= two[1]
@@ -164,6 +173,7 @@ def test_a_rerun_computes_every_loss_again_from_the_runs(calibrated, drops, tmp_
     assert _started(copy) == started
     assert [t["loss"] for t in again["trials"]] == [t["loss"] for t in r["trials"]]
     assert again["noise"]["realization"] == r["noise"]["realization"]
+    assert again["noise"]["realization_search"] == r["noise"]["realization_search"]
 
 
 def test_a_run_another_calibration_left_unfinished_does_not_stop_the_measurement(
@@ -190,11 +200,26 @@ def test_a_larger_budget_adds_trials_after_the_finished_ones(calibrated, drops, 
     copy = tmp_path / "cal"
     shutil.copytree(out, copy)
     started = _started(copy)
-    more = K.calibrate(drops[2.0], out=copy, budget=8, **TINY)
+    more = K.calibrate(drops[2.0], out=copy, budget=10, **TINY)
     search = [t for t in more["trials"] if t["kind"] == "search"]
     assert [t["params"] for t in search[:6]] == [t["params"] for t in r["trials"][:6]]
-    assert len(search) == 8
-    assert _started(copy) - started <= 3 * 2  # two new trials and a new check, 2 seeds each
+    assert len(search) == 10
+    # with 8 or more finished trials the surrogate's profile, and the edge rounds where
+    # it puts the intervals' ends, each a point not run before
+    assert sum(t["state"] == "finished" for t in search) >= 8
+    assert more["uncertainty_method"] == "profile"
+    edges = [t for t in more["trials"] if t["kind"] == "edge"]
+    assert 0 < len(edges) <= 4 * K.EDGE_ROUNDS
+    kinds = [t["kind"] for t in more["trials"]]
+    assert kinds == ["search"] * 10 + ["edge"] * len(edges) + ["check"]
+    # four new trials, the edges and a new check, 2 seeds each
+    assert _started(copy) - started == 2 * (4 + len(edges) + 1)
+    # run again: the same surrogate puts the edges at the same points, whose runs exist
+    started = _started(copy)
+    again = K.calibrate(drops[2.0], out=copy, budget=10, **TINY)
+    assert _started(copy) == started
+    assert [t["params"] for t in again["trials"]] == [t["params"] for t in more["trials"]]
+    assert again["uncertainty"] == more["uncertainty"]
 
 
 def test_a_run_is_measured_as_the_experiment_was(tmp_path):
@@ -231,23 +256,6 @@ def test_a_run_is_measured_as_the_experiment_was(tmp_path):
 
 
 # ------------------------------------------------------------------ the bed's randomness
-def _ar1(rng, n_curves, n, phi):
-    """Unit-variance AR(1) curves: integrated autocorrelation time (1 + phi) / (1 - phi)."""
-    e = rng.normal(size=(n_curves, n)) * math.sqrt(1 - phi * phi)
-    x = np.empty((n_curves, n))
-    x[:, 0] = rng.normal(size=n_curves)
-    for i in range(1, n):
-        x[:, i] = phi * x[:, i - 1] + e[:, i]
-    return x
-
-
-def _realisations(rng, curves, n, dt):
-    """The bed's randomness as a trajectory has it: v's deviation correlated over about
-    20 samples, y's its integral (so y's deviation persists over the window)."""
-    v = 3e-2 * _ar1(rng, curves, n, 0.95)
-    return np.cumsum(v, 1) * dt, v
-
-
 def test_the_weights_make_the_loss_at_the_truth_a_reduced_chi_squared():
     """Experiment = truth + its own realisation of the bed + the tracking's white errors,
     a trial's seeds = truth + theirs: with sigma^2 = err^2 + (1 + 1/S) s^2 the loss at the
@@ -259,15 +267,15 @@ def test_the_weights_make_the_loss_at_the_truth_a_reduced_chi_squared():
     y0, v0 = 0.1 * t, 2.0 - 10 * t
     exact, measured, reals, known = [], [], [], None
     for _ in range(400):
-        ys, vs = _realisations(rng, K.REALIZATION_SEEDS, n, dt)  # the trials' seeds first
-        ey, ev = _realisations(rng, 1, n, dt)
+        ys, vs = realisations(rng, K.REALIZATION_SEEDS, n, dt)  # the trials' seeds first
+        ey, ev = realisations(rng, 1, n, dt)
         exp = {"t": t, "y": y0 + ey[0] + e_y * rng.normal(size=n),
                "v": v0 + ev[0] + e_v * rng.normal(size=n),
                "sy_track": np.full(n, e_y), "sv_track": np.full(n, e_v), "errors": True}
         real = K.realization(exp, [(y0 + ys, v0 + vs)], seeds)
         ys, vs = ys[:seeds], vs[:seeds]
         if known is None:  # the process's own variance, from many curves
-            ky, kv = _realisations(np.random.default_rng(0), 4000, n, dt)
+            ky, kv = realisations(np.random.default_rng(0), 4000, n, dt)
             known = dict(real, y_spread_m=float(np.sqrt(ky.var(0).mean())),
                          v_spread_m_s=float(np.sqrt(kv.var(0).mean())))
         exact.append(K._chi2(K.weigh(exp, known), (y0 + ys).mean(0), (v0 + vs).mean(0)))
@@ -303,8 +311,8 @@ def test_one_sigma_from_the_rise_covers_the_truth_as_often_as_it_should():
     found, sigmas = [], []
     draws = 400
     for _ in range(draws):
-        sy, sv = _realisations(rng, K.REALIZATION_SEEDS, n, dt)  # the first two: the trials'
-        ey, ev = _realisations(rng, 1, n, dt)
+        sy, sv = realisations(rng, K.REALIZATION_SEEDS, n, dt)  # the first two: the trials'
+        ey, ev = realisations(rng, 1, n, dt)
         exp = {"t": t, "y": shape_y + ey[0] + 5e-4 * rng.normal(size=n),
                "v": shape_v + ev[0] + 2.5e-3 * rng.normal(size=n),
                "sy_track": np.full(n, 5e-4), "sv_track": np.full(n, 2.5e-3), "errors": True}
@@ -335,38 +343,108 @@ def test_the_caution_says_what_the_intervals_leave_out():
     assert "misses this drop" in K._caution(bad, {})
     bracket = dict(ok, uncertainty_method="bracket")
     assert "not a statistical interval" in K._caution(bracket, {})
-    assert K._caution(dict(ok, uncertainty_method="quadratic"), {}) == ""
+    assert K._caution(dict(ok, uncertainty_method="profile"), {}) == ""
 
 
 # ------------------------------------------------------------------ the uncertainty
-def test_the_quadratic_recovers_a_known_curvature():
-    # loss = 1 + ((u - 0.4) / 0.1)^2 + ((w - 0.6) / 0.2)^2 in unit coordinates; noise 0.25:
-    # the parameters within 0.25 of the minimum lie 0.05 and 0.1 from it
+def _unit_trials(loss, points, bounds):
+    """Search trials at ``points`` (unit coordinates of mu and gamma_s), losses known."""
+    return [{"kind": "search", "number": i, "loss": loss(u, w),
+             "params": {"mu": K._from_unit("mu", u, bounds),
+                        "gamma_s_per_s": K._from_unit("gamma_s_per_s", w, bounds)}}
+            for i, (u, w) in enumerate(points)]
+
+
+def _with_edges(trials, loss, bounds, rise, rounds):
+    """The calibration's edge rounds, the loss known: trials where the profile puts the
+    one-sigma ends, then the profile again."""
+    params = ("mu", "gamma_s_per_s")
+    for _ in range(rounds):
+        for e in K.edge_points(trials, params, bounds, rise):
+            u, w = (K._to_unit(k, e[k], bounds) for k in params)
+            trials.append({"kind": "edge", "number": len(trials), "loss": loss(u, w),
+                           "params": e})
+    return K.uncertainty(trials, params, bounds, rise)
+
+
+def test_the_profile_of_a_quadratic_is_its_known_curvature():
+    # loss = 1 + ((u - 0.4) / 0.1)^2 + ((w - 0.6) / 0.2)^2 in unit coordinates; rise 0.25:
+    # the parameters within 0.25 of the minimum lie 0.05 and 0.1 from it. Half the trials
+    # near the minimum, as a search puts them; two edge rounds (without them the ends
+    # were 0.005-0.02 wide of these)
     bounds = {"mu": (0.0, 1.0), "gamma_s_per_s": (1e3, 1e5)}
+
+    def loss(u, w):
+        return 1 + ((u - 0.4) / 0.1) ** 2 + ((w - 0.6) / 0.2) ** 2
+
     rng = np.random.default_rng(1)
-    trials = []
-    for i in range(40):
-        u, w = rng.uniform(0, 1, 2)
-        trials.append({"kind": "search", "number": i,
-                       "loss": 1 + ((u - 0.4) / 0.1) ** 2 + ((w - 0.6) / 0.2) ** 2,
-                       "params": {"mu": u, "gamma_s_per_s": 10 ** (3 + 2 * w)}})
-    res = K.uncertainty(trials, ("mu", "gamma_s_per_s"), bounds, 0.25)
-    assert res["method"] == "quadratic"
-    assert res["best"]["mu"] == pytest.approx(0.4, abs=1e-9)
-    assert res["best"]["gamma_s_per_s"] == pytest.approx(10 ** 4.2, rel=1e-9)
-    assert res["sigma"]["mu"] == pytest.approx(0.05, rel=1e-6)
+    points = np.vstack([rng.uniform(0, 1, (20, 2)),
+                        np.array([0.4, 0.6]) + rng.uniform(-0.3, 0.3, (20, 2))])
+    res = _with_edges(_unit_trials(loss, points, bounds), loss, bounds, 0.25, 2)
+    assert res["method"] == "profile" and res["clipped"] == []
+    assert res["best"]["mu"] == pytest.approx(0.4, abs=0.01)
+    assert math.log10(res["best"]["gamma_s_per_s"]) == pytest.approx(4.2, abs=0.02)
+    assert res["interval"]["mu"] == pytest.approx([0.35, 0.45], abs=0.006)
     lo, hi = res["interval"]["gamma_s_per_s"]
-    assert math.log10(lo) == pytest.approx(4.2 - 0.2, abs=1e-9)
-    assert math.log10(hi) == pytest.approx(4.2 + 0.2, abs=1e-9)
+    assert math.log10(lo) == pytest.approx(4.2 - 0.2, abs=0.012)
+    assert math.log10(hi) == pytest.approx(4.2 + 0.2, abs=0.012)
+    lo2, hi2 = res["interval_2sigma"]["mu"]  # a rise of 4 x 0.25: twice as far
+    assert (lo2, hi2) == pytest.approx((0.3, 0.5), abs=0.012)
+    # the edges: the points that hold each interval's ends, inside the one-sigma region
+    assert len(res["edges"]) == 4
+    assert res["edges"][0]["mu"] == pytest.approx(res["interval"]["mu"][0])
+    assert res["edges"][0]["gamma_s_per_s"] == pytest.approx(10 ** 4.2, rel=0.05)
 
 
-def test_a_surface_without_a_minimum_falls_back_to_the_bracket():
+def test_the_profile_follows_a_curved_valley():
+    """A banana: the loss is low along w = 0.2 + 0.6 u^2 and rises slowly along it. After
+    the edge rounds the profile's intervals are those of the loss itself (brute force on a
+    fine grid, the second code) within 0.05 of the range: measured, u 0.165-0.81 and w
+    0.205-0.59 against 0.15-0.85 and 0.204-0.636, the upper ends short by 0.04-0.045
+    (before the rounds 0.21-0.82 and 0.22-0.595)."""
+    bounds = {"mu": (0.0, 1.0), "gamma_s_per_s": (1e3, 1e5)}
+
+    def loss(u, w):
+        return 1 + ((w - 0.2 - 0.6 * u ** 2) / 0.04) ** 2 + ((u - 0.5) / 0.35) ** 2
+
+    rng = np.random.default_rng(4)
+    u = rng.uniform(0, 1, 30)  # half along the valley, as a search puts them
+    points = np.vstack([rng.uniform(0, 1, (30, 2)),
+                        np.c_[u, np.clip(0.2 + 0.6 * u ** 2 + rng.normal(0, 0.08, 30), 0, 1)]])
+    res = _with_edges(_unit_trials(loss, points, bounds), loss, bounds, 1.0, K.EDGE_ROUNDS)
+    g = np.linspace(0, 1, 2001)
+    U, W = np.meshgrid(g, g, indexing="ij")
+    inside = loss(U, W) <= loss(U, W).min() + 1.0
+    assert res["interval"]["mu"] == pytest.approx([U[inside].min(), U[inside].max()],
+                                                  abs=0.05)
+    lo, hi = (K._to_unit("gamma_s_per_s", v, bounds) for v in res["interval"]["gamma_s_per_s"])
+    assert (lo, hi) == pytest.approx((W[inside].min(), W[inside].max()), abs=0.05)
+    assert hi - lo > 0.4  # the valley's whole rise, 0.15 to 0.6 of the range
+
+
+def test_the_profile_covers_the_truth_along_a_valley_as_often_as_it_should():
+    """The calibration's statistics end to end on a model with a curved valley of traded
+    parameters (benchmarks/calibration_coverage.py: the experiment one realisation of
+    the bed, 40 trials at random points on two common seeds, the randomness measured on
+    four, the rise from n_eff and the trials' noise, the profile of the surrogate). Over
+    30 random truths, without the edge rounds to keep the suite fast, the one-sigma
+    intervals hold the truth at least as often as one sigma should, the two-sigma ones
+    as two should, and they are not the whole range. (The benchmark's 200 draws, edge
+    rounds included, are in docs/calibration.md.)"""
+    res = coverage(30, edges=0)
+    for k in PARAMS:
+        assert res[k]["one"] >= 0.68 and res[k]["two"] >= 0.9, res
+        assert res[k]["width"] < 0.8, res
+    assert res["methods"] == ["profile"]
+
+
+def test_too_few_trials_fall_back_to_the_bracket():
     bounds = {"mu": (0.0, 1.0)}
     trials = [{"kind": "search", "number": i, "loss": 5 - (u - 0.5) ** 2 + 0.01 * i,
-               "params": {"mu": u}} for i, u in enumerate(np.linspace(0, 1, 9))]
+               "params": {"mu": u}} for i, u in enumerate(np.linspace(0, 1, 4))]
     res = K.uncertainty(trials, ("mu",), bounds, 0.05)
-    assert res["method"] == "bracket" and "no minimum" in res["reason"]
-    assert res["best"]["mu"] == 0.0
+    assert res["method"] == "bracket" and "needs 5 or more" in res["reason"]
+    assert res["best"]["mu"] == 0.0 and res["edges"] == []
 
 
 def test_the_stable_limit_is_the_contact_models():
