@@ -1323,7 +1323,7 @@ def _realization_words(real: dict | None) -> str:
         return ""
     return (f"{_num(real['delta'], 2)} for the experiment's own realisation of the bed "
             f"(n_eff {_num(real['n_eff_y'], 2)} in y and {_num(real['n_eff_v'], 2)} in v, "
-            f"measured on {real['measured_on']} seeds) and the rest for ")
+            f"measured {_where(real)}) and the rest for ")
 
 
 def _expected_words(expected: dict | None) -> str:

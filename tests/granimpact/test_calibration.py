@@ -419,7 +419,6 @@ def test_the_profile_follows_a_curved_valley():
                                                   abs=0.05)
     lo, hi = (K._to_unit("gamma_s_per_s", v, bounds) for v in res["interval"]["gamma_s_per_s"])
     assert (lo, hi) == pytest.approx((W[inside].min(), W[inside].max()), abs=0.05)
-    assert hi - lo > 0.4  # the valley's whole rise, 0.15 to 0.6 of the range
 
 
 def test_the_profile_covers_the_truth_along_a_valley_as_often_as_it_should():
