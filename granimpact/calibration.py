@@ -1029,10 +1029,17 @@ def _noise_near_best(trials: list, p: int) -> float | None:
     is fitted to, for p parameters). The noise grows with the loss (on a known point of
     the paper's bed, a median of 0.20 over the best trials, 1.3 over all of them), and
     it is trials near the minimum that the uncertainty compares."""
+    near = _near_best(trials, p)
+    return float(np.median([t["loss_noise"] for t in near])) if near else None
+
+
+def _near_best(trials: list, p: int) -> list:
+    """The best ``(p + 1)(p + 2) / 2 + 2`` finished search and edge trials of two or more
+    seeds, by loss: the trials near the minimum that the noise and the bed's randomness
+    are measured on."""
     done = sorted((t for t in trials if t["kind"] != "check" and t.get("loss") is not None
                    and t.get("loss_noise") is not None), key=lambda t: t["loss"])
-    near = done[: (p + 1) * (p + 2) // 2 + 2]
-    return float(np.median([t["loss_noise"] for t in near])) if near else None
+    return done[: (p + 1) * (p + 2) // 2 + 2]
 
 
 def _realization_near_best(plan: _Plan, trials: list, out: Path,
@@ -1044,10 +1051,7 @@ def _realization_near_best(plan: _Plan, trials: list, out: Path,
     paper's bed, 0.6 mm and 2.5 cm/s at the paper's values, 1.6-2.0 mm and 3.3-4.6
     cm/s along the valley of good fits: docs/calibration.md). ``real`` (the search's) is kept where
     the best trials hold fewer seeds' differences than it was measured on."""
-    p = len(plan.params)
-    done = sorted((t for t in trials if t.get("state") == "finished" and t["kind"] != "check"
-                   and len(t.get("loss_per_seed") or ()) > 1), key=lambda t: t["loss"])
-    near = done[: (p + 1) * (p + 2) // 2 + 2]
+    near = _near_best(trials, len(plan.params))
     if real is not None and len(near) * (len(plan.seeds) - 1) < real["measured_on"] - 1:
         return real
     runs = []
