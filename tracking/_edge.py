@@ -7,6 +7,10 @@ lazily, so ``import tracking`` stays light).
 import numpy as np
 from numba import njit
 
+# surroundings are not uniform where their spread exceeds this many of the projectile's
+# noise deviations and this share of the contrast
+_K_SPREAD, _SPREAD_SHARE = 4.0, 0.15
+
 
 @njit(cache=True)
 def _fit(shift, cos_t, sin_t, sel):
@@ -27,14 +31,17 @@ def _fit(shift, cos_t, sin_t, sel):
 
 
 @njit(cache=True)
-def three_level(ip, io, usable, share=0.15):
+def three_level(ip, io, usable, share=0.15, anywhere=False):
     """Directions whose surroundings are one of three levels with another in between.
 
     A direction whose outside level ``io`` has, between it and the projectile's
     ``ip`` (more than ``share`` of the contrast from either), the outside level
     of another direction (the backdrop seen in a gap, where this direction sees
     a grain) may mix the three in its edge pixels: a gap beside the disk then
-    reads as partly covered.
+    reads as partly covered. With ``anywhere``, another direction's outside
+    level anywhere but within ``share`` of the contrast of ``ip`` or ``io``
+    counts too: beyond the projectile's (a light gap beside a dark grain mixes
+    to the grey of a projectile between them) or beyond ``io``.
     """
     n = ip.size
     out = np.zeros(n, np.bool_)
@@ -45,14 +52,14 @@ def three_level(ip, io, usable, share=0.15):
         for j in range(n):
             if usable[j] and j != k:
                 f = (io[j] - ip[k]) / c
-                if share < f < 1.0 - share:
+                if share < f < 1.0 - share or (anywhere and (f < -share or f > 1.0 + share)):
                     out[k] = True
                     break
     return out
 
 
 @njit(cache=True)
-def inconsistent_directions(shift, usable, risky, tol, cos_t, sin_t):
+def inconsistent_directions(shift, usable, risky, tol, cos_t, sin_t, all_usable=False):
     """Directions off the circle of the known radius that the two-level directions agree on.
 
     Parameters
@@ -68,6 +75,9 @@ def inconsistent_directions(shift, usable, risky, tol, cos_t, sin_t):
         Each direction's tolerance, px (a few times its noise).
     cos_t, sin_t : ndarray, shape (n,)
         The directions.
+    all_usable : bool
+        Fit the circle to every usable direction, the risky ones too (the
+        circle that most of the edge agrees on), instead of to the others.
 
     Returns
     -------
@@ -100,12 +110,14 @@ def inconsistent_directions(shift, usable, risky, tol, cos_t, sin_t):
                 n_risky += 1
             else:
                 ms += 1
+    if all_usable:
+        ms = m
     if n_risky == 0 or ms < max(8, 0.2 * m):
         return out
     safe = np.zeros(n, np.bool_)
     w = np.zeros(n)
     for k in range(n):
-        safe[k] = usable[k] and not risky[k]
+        safe[k] = usable[k] and (all_usable or not risky[k])
         w[k] = 1.0 / tol[k]
     best = np.inf
     bx = by = 0.0
@@ -156,7 +168,7 @@ def inconsistent_directions(shift, usable, risky, tol, cos_t, sin_t):
 
 @njit(cache=True)
 def clean_edge(b, r, band, band_good, mr, vals, inner, ip, io, cnt_i, contrast, good_bin,
-               radius, r_in, r_out, k_tol, tol_min, cos_t, sin_t, hold):
+               radius, r_in, r_out, k_tol, tol_min, cos_t, sin_t, hold, raw, outer, faint):
     """Mark the edge's inconsistent directions as without information and fill the map.
 
     Works on the pixels of the edge ring (:class:`tracking.refine._Ring`): ``b`` their
@@ -164,8 +176,21 @@ def clean_edge(b, r, band, band_good, mr, vals, inner, ip, io, cnt_i, contrast, 
     edge band, ``band_good`` those with a measured coverage ``mr`` (updated in place:
     the pixels of inconsistent directions leave ``band_good``, and every band pixel
     without a measure gets the model disk's coverage), ``inner`` the samples of the
-    projectile's level (``ip`` per direction; ``io`` the surroundings'). Directions
-    are set aside only where ``hold`` (the radius is measured, not a first guess).
+    projectile's level (``ip`` per direction; ``io`` the surroundings', sampled at
+    ``outer``), ``raw`` the band's coverage before clipping: a pixel beyond either
+    level by more than ``faint`` grey levels (the noise and the levels' rounding) is a
+    sign of a third level (a gap thinner than a pixel, between the disk and a grain).
+    Directions are set aside only where
+    ``hold`` (the radius is measured, not a first guess), by the first of these that
+    sets any aside:
+
+    1. a circle fitted to the directions without a sign of a third level: none seen
+       in the band, and where another direction's surroundings lie between this
+       one's two levels (:func:`three_level`), its own surroundings uniform (the
+       backdrop's gaps between grains show in their spread);
+    2. the circle most usable directions agree on, where any direction's
+       surroundings differ from another's (``three_level`` ``anywhere``);
+    3. a circle fitted to the directions that :func:`three_level` does not mark.
     Returns the 2 x 2 matrix of the edge's share that follows the estimate, per
     direction (``sum u u^T`` over the filled share of the edge), and the coverage
     that the directions set aside held beyond the model disk's (their area still
@@ -176,6 +201,9 @@ def clean_edge(b, r, band, band_good, mr, vals, inner, ip, io, cnt_i, contrast, 
     n_good = np.zeros(n)
     excess = np.zeros(n)
     sq = np.zeros(n)
+    sq_out = np.zeros(n)
+    n_out = np.zeros(n)
+    third = np.zeros(n, np.bool_)
     for p in range(b.size):
         k = b[p]
         if band[p]:
@@ -183,8 +211,14 @@ def clean_edge(b, r, band, band_good, mr, vals, inner, ip, io, cnt_i, contrast, 
             if band_good[p]:
                 n_good[k] += 1.0
                 excess[k] += mr[p] - min(max(radius - r[p] + 0.5, 0.0), 1.0)
+                lim = faint / max(abs(contrast[k]), 1e-6)
+                if raw[p] < -lim or raw[p] > 1.0 + lim:
+                    third[k] = True
         if inner[p]:
             sq[k] += vals[p] * vals[p]
+        if outer[p]:
+            sq_out[k] += vals[p] * vals[p]
+            n_out[k] += 1.0
     out = np.zeros(n, np.bool_)
     if hold:
         # the projectile's noise: the median spread of its level just inside the edge
@@ -210,8 +244,18 @@ def clean_edge(b, r, band, band_good, mr, vals, inner, ip, io, cnt_i, contrast, 
                 c = abs(contrast[k])
                 if c > 0:
                     tol[k] = max(k_tol * sig * np.sqrt(n_all[k]) / (c * arc), tol_min)
-        risky = three_level(ip, io, usable)
+        between = three_level(ip, io, usable)
+        risky = np.zeros(n, np.bool_)
+        for k in range(n):
+            spread = np.sqrt(max(sq_out[k] / n_out[k] - io[k] * io[k], 0.0)) if n_out[k] else 0.0
+            risky[k] = usable[k] and (third[k] or (between[k] and spread > max(
+                _K_SPREAD * sig, _SPREAD_SHARE * abs(contrast[k]))))
         out = inconsistent_directions(shift, usable, risky, tol, cos_t, sin_t)
+        if not out.any():
+            out = inconsistent_directions(shift, usable, three_level(ip, io, usable, 0.15, True),
+                                          tol, cos_t, sin_t, True)
+        if not out.any():
+            out = inconsistent_directions(shift, usable, between, tol, cos_t, sin_t)
     n_fill = np.zeros(n)
     gained = 0.0
     for p in range(b.size):

@@ -46,9 +46,14 @@ of the known radius :math:`R` at the current centre, a neutral value:
   the thin gaps between the disk and the grains touching it), the edge
   pixels mix three levels and read as partly covered, no pixel beyond either
   level: the map gains area on that side, and its centroid moves toward it.
-  A direction is suspect when another direction's surroundings level lies
-  between its own two (more than 15% of the contrast from either): its
-  outside is a grain, and the backdrop seen elsewhere is in between. The
+  The projectile's grey between two others (a light gap beside a dark grain,
+  thinner than a pixel) reads as coverage in the same way. A direction is
+  suspect when its edge band holds a pixel beyond either level by more than
+  three times the edge's noise plus two grey levels (a faint sign of a third
+  level), or when another direction's surroundings level lies between its
+  own two (more than 15% of the contrast from either) and its own
+  surroundings are not uniform (their spread over 15% of the contrast and 4
+  noise deviations: the backdrop seen between grains). The
   coverage summed over a direction's band, less the model disk's, divided by
   the direction's arc, is its edge radius less :math:`R`; a circle of radius
   :math:`R` about the centre moved by :math:`(d_x, d_y)` has
@@ -61,7 +66,11 @@ of the known radius :math:`R` at the current centre, a neutral value:
   the directions measured) and agree (70% of them), and where few directions
   fall short of that circle (at most 10%: three levels gain area, they do
   not lose it), every direction off it by more than its tolerance carries no
-  information. Suspect directions on it, and an edge that reads three levels
+  information. Where this sets none aside and the surroundings differ
+  between directions, the circle is fitted to all of them, the one most of
+  the edge agrees on; failing that, to the directions whose surroundings
+  have no other direction's level between theirs and the projectile's.
+  Suspect directions on it, and an edge that reads three levels
   all round (no two-level direction to hold it to; its gain moves no centre
   where it is even), are left as they are.
 
@@ -185,6 +194,9 @@ _TRIG = _Trig()
 
 _BEYOND = 0.1  # share of the contrast beyond a level (plus noise) that is no mix
 _K_NOISE = 4.0  # the noise beyond a level that is still a mix, in the edge's noise deviations
+# a pixel beyond a level by more than _K_THIRD noise deviations plus _Q_THIRD grey levels is
+# a sign of a third level in the edge
+_K_THIRD, _Q_THIRD = 3.0, 2.0
 # edge band: from _IN px inside the radius to _OUT px outside (plus the blur); the
 # surroundings' level is sampled in the _OUT_W px beyond it
 _IN, _OUT, _OUT_W = 2.5, 1.5, 1.5
@@ -301,7 +313,7 @@ def coverage_map(win, valid, cx, cy, radius, *, blur=0.0, min_contrast=10.0, n_b
     follow, gained = (_EDGE[0] or _load_edge())(
         b, r, band, band_good, mr, vals, inner, ip, io, cnt_i.astype(np.float64), contrast,
         good_bin, float(radius), float(r_in), float(r_out), _K_TOL, _TOL_MIN, *_TRIG[n_bins],
-        bool(known_radius))
+        bool(known_radius), raw, outer, _K_THIRD * local + _Q_THIRD)
     m = ring.interior.copy()
     m.ravel()[ring.flat] = mr
     return m, n_contrast / n_band, float((band & ok).sum()) / n_band, ring, follow, gained

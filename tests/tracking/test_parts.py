@@ -47,7 +47,7 @@ def test_refine_ignores_one_sided_surroundings():
     assert ref.y == pytest.approx(y, abs=0.03)
 
 
-def _half_among_grains(x, y, r, rg, *, back=84.0, grain=210.0, proj=46.0):
+def _half_among_grains(x, y, r, rg, *, back=84.0, grain=210.0, proj=46.0, gap=0.0):
     """A disk whose lower half touches two rows of grains; the backdrop's grey lies between.
 
     The grains stand against the disk's edge from 10 to 170 degrees (below it), so
@@ -57,7 +57,7 @@ def _half_among_grains(x, y, r, rg, *, back=84.0, grain=210.0, proj=46.0):
     img = np.full((110, 110), back, np.float32)
     cs = []
     for row in range(2):
-        d = r + rg + row * 1.8 * rg
+        d = r + rg + gap + row * 1.8 * rg
         step = 2 * np.arcsin(rg / d)
         cs += [(x + d * np.cos(a), y + d * np.sin(a))
                for a in np.arange(np.radians(10), np.radians(170) + 1e-9, step)]
@@ -88,6 +88,26 @@ def test_refine_ignores_edge_read_among_grains(x, y, r, rg):
     old = refine_disk(img, round(x) + 0.6, round(y) - 0.7, r, min_contrast=20,
                       known_radius=False)  # a first guess of the radius: nothing set aside
     assert np.hypot(old.x - x, old.y - y) > 0.2
+
+
+@pytest.mark.parametrize("x,y,r,rg,gap", [(55.37, 50.62, 20.0, 5.0, 0.4),
+                                          (54.81, 50.13, 16.4, 4.0, 0.3),
+                                          (55.12, 49.71, 24.0, 2.0, 0.4)])
+def test_refine_ignores_a_gap_thinner_than_a_pixel(x, y, r, rg, gap):
+    """A projectile whose grey lies between the backdrop's and the grains'.
+
+    The grains below it stand a fraction of a pixel off its edge, so its edge pixels
+    there mix the projectile, the light gap and the dark grain: a mix of the gap and
+    the grain reads as the projectile's grey, and the map gains area on the grains'
+    side, though no other direction's surroundings lie between the projectile's grey
+    and the grain's. The gap shows as pixels lighter than the projectile beside the
+    dark grains: those directions are set aside, and the centre is held by the upper
+    half: 0.005-0.016 px off, where it was 0.20 and 0.29 px off toward the grains on
+    the first two (the third's grains, 4 px across, left it 0.004 px off either way).
+    """
+    img = _half_among_grains(x, y, r, rg, back=204.0, grain=54.0, proj=167.0, gap=gap)
+    ref = refine_disk(img, round(x) + 0.6, round(y) - 0.7, r, min_contrast=20)
+    assert np.hypot(ref.x - x, ref.y - y) < 0.05
 
 
 def test_refine_disk_cut_by_the_frame_edge():

@@ -95,20 +95,15 @@ def test_never_a_wrong_trajectory_without_a_flag(draw):
     assert not misses or result.flagged, (category, misses)
 
 
-# Measured: these sampled draws (all 320 x 240 px at 6 to 11 px/cm, where a grain is 3 to 5
-# px across) miss a target; each is flagged, so the test above holds. The benchmark's table
-# in docs/tracking-accuracy.md has the rates over many draws.
+# Measured: these sampled draws miss a target, each flagged or stopped, so the test above
+# holds (both 320 x 240 px at 6 to 9 px/cm, where a grain is 2 to 4 px across). The
+# benchmark's table in docs/tracking-accuracy.md has the rates over many draws.
 KNOWN = {
     "grains": "seed 1100, 6.0 px/cm: centre RMS 0.24 px (target 0.15), flagged by its "
-              "0.20 px scatter",
-    "appearance": "seed 1207, 7.8 px/cm: centre RMS 0.53 px (target 0.15), flagged by its "
-                  "0.30 px scatter",
-    "illumination": "seed 1305, 7.3 px/cm: centre RMS 0.34 px (target 0.15), flagged by its "
-                    "0.29 px scatter",
-    "defects": "seed 1411, 8.8 px/cm, 3020 fps, strong gradient: impact 13.7 frames late and "
-               "v0 2.4% high, flagged only as a free fall too short to check g",
-    "geometry": "seed 1502, 10.9 px/cm: centre RMS 0.17 px (target 0.15), flagged by its "
-                "0.12 px scatter",
+              "0.18 px scatter",
+    "defects": "seed 1411, 8.8 px/cm, strong gradient: stops, the surface found too ragged to "
+               "trust (roughness 12.5 px, 64% of the projectile's radius: a grain kind near "
+               "the backdrop's grey)",
 }
 
 
