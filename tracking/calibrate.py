@@ -170,8 +170,11 @@ def _find_surface(frame, *, exclude_x=None, below_y=None, top_rows=None):
        removes a projectile or an ejected grain). A pixel belongs to the bed
        when it differs from its column's backdrop by more than six noise
        deviations of the smoothed backdrop (and at least 4 grey levels, and
-       5% of the bed's strong contrasts, so that a grain kind of nearly the
-       backdrop's grey still counts).
+       10% of the bed's strong contrasts, the 90th percentile of the
+       difference below the coarse row: a grain kind closer to the
+       backdrop's grey than that is not seen where the other kind is strong,
+       and the surface found is the other kind's tops; at 5%, noise and
+       compression cross the threshold above the bed).
     3. In each column the top is where the profile crosses half-way between
        the backdrop and the first grain it meets (whatever that grain's tone),
        interpolated between rows (:func:`_column_tops`: the first grain's own
