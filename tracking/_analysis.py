@@ -20,7 +20,11 @@ checks that decide whether the trajectory may be written:
   parabola after impact is below 0.08 px (else a warning; a bias that does not
   scatter is not seen by this check), and the disk's area radius there is
   within 0.075 px of the free fall's (else a warning: coverage gained or lost on
-  one side of the edge, a steady bias of the centre of up to twice as much).
+  one side of the edge, a steady bias of the centre of up to twice as much);
+- the centre rests on enough of the edge among the grains: at most 10% of the
+  frames after impact have under a fifth of the edge measured (else a
+  warning: such a centre rests on a few directions, whose errors it takes
+  whole, and it can be off by a few tenths of a pixel without scattering).
 
 Flagged frames keep their pixel position but get no depth. When more than
 5% of the frames from the first detection on are flagged, or g fails, the
@@ -69,6 +73,18 @@ MAX_AREA_SHIFT = 0.075
 unflagged: coverage gained (or lost) on one side of the edge moves the centre by up to twice
 the radius's change, so this is half the centre's accuracy target among grains (0.15 px): a
 larger change allows a bias beyond the target."""
+
+MIN_EDGE_SHARE = 0.2
+"""Smallest share of the edge with contrast (``contrast``) of a frame among the grains whose
+centre counts as resting on enough of the edge: where a mid-grey projectile is hugged by grains
+of its own grey, or by grains with gaps of a third grey between, only a few directions measure
+the edge, and their errors move the centre whole (over the robustness benchmark's draws such
+frames were off by 0.18 px RMS, against 0.04 px where a third of the edge or more has
+contrast)."""
+
+MAX_FAINT_SHARE = 0.1
+"""Largest share of the frames after impact below :data:`MIN_EDGE_SHARE` that passes
+unflagged."""
 
 MAX_SURFACE_SAMPLING = 0.5
 """Largest statistical error of the surface row, px, that passes unflagged: the mean of the
@@ -257,6 +273,15 @@ def analyse(tracker, source, opts, fps, fps_source, name, warn):
     checks["area"] = {"passed": not abs(shift) > MAX_AREA_SHIFT, "value_px": shift,
                       "limit": f"area radius after impact within {MAX_AREA_SHIFT} px of the "
                                "free fall's"}
+    contrast = pos["contrast"].to_numpy()
+    after = np.isin(flags, ("ok", "low_contrast")) & (frames > k0 + 2)
+    faint = after & (contrast < MIN_EDGE_SHARE)
+    faint_share = float(faint.sum() / after.sum()) if after.any() else 0.0
+    checks["edge_share"] = {"passed": not faint_share > MAX_FAINT_SHARE,
+                            "frames": int(faint.sum()), "share": faint_share,
+                            "limit": f"at most {100 * MAX_FAINT_SHARE:g}% of the frames after "
+                                     f"impact with under {100 * MIN_EDGE_SHARE:g}% of the "
+                                     "edge measured"}
     checks["v0"] = {"passed": not v0_err > MAX_V0_ERR * v0, "value_rel": v0_err / v0,
                     "surface_share_rel": v0_surface_err / v0,
                     "limit": f"standard error of v0 below {100 * MAX_V0_ERR:g}% of it"}
@@ -280,6 +305,12 @@ def analyse(tracker, source, opts, fps, fps_source, name, warn):
                     "side; the centre is held to the circle the other directions agree on "
                     "where they are enough, but where they are not it can move by up to "
                     f"{2 * abs(shift):.2f} px there")
+    if not checks["edge_share"]["passed"]:
+        warn.append(f"{name}: in {int(faint.sum())} of the {int(after.sum())} frames after "
+                    f"impact ({_ranges(frames[faint])}) under {100 * MIN_EDGE_SHARE:g}% of the "
+                    "projectile's edge stands out from what touches it (grains of its grey, or "
+                    "a third grey in the gaps beside it): the centre there rests on a few "
+                    "directions and can be off by a few tenths of a pixel without scattering")
     if not checks["v0"]["passed"]:
         surface_said = (f"mostly the surface row's {surf_err:.2f} px (a slow drop reaches "
                         "the bed slowly, so the row's error moves the impact, and v0, the "

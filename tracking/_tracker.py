@@ -38,8 +38,11 @@ _FOUND = ("ok", "edge", "low_contrast")
 # moves to the disk's own as the frames follow one another
 _CLEAN_CONTRAST = 0.9
 _MEASURED_Y = 0.15  # share of a whole edge's hold on the row that places a cut disk
-_MEASURED_X = 0.1  # and on the column, below which the column is the path's
-_PATH_FRAMES = 30  # measured columns a line is fitted through, for a column not measured
+_MEASURED_X = 0.05  # and on the column, below which the column is the path's
+# measured columns a line is fitted through, for a column not measured: few, because in the
+# bed the grains push the projectile aside along a curve, and a longer line reaches back
+# toward the free fall
+_PATH_FRAMES = 10
 
 
 def check_hints(opts: TrackOptions, shape):
@@ -192,8 +195,9 @@ class _Tracker:
                 self.appearance.learn(frame, ref.x, ref.y, gain=gain)
 
     def _path_column(self, x, y):
-        """The projectile's column at row y on the line of its path through the last measured
-        columns (a drop's path is a straight line in space, whatever its speed), or x."""
+        """The projectile's column at row y on the line through the last measured columns
+        against their rows (the path, locally: a line in space in the free fall, whatever
+        its speed, a curve in the bed), or x."""
         if len(self.columns) < 3:
             return x
         ys, xs = np.array(self.columns[-_PATH_FRAMES:], dtype=float).T

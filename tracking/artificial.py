@@ -102,6 +102,11 @@ class DropScene:
         Projectile centre x, px.
     drift_px_per_s : float
         Horizontal drift of the projectile, px/s.
+    sideways : (float, float)
+        The projectile's sideways motion in the bed, as grains push it aside:
+        at penetration ``d`` (px, of its bottom below the surface) its centre
+        has moved ``a d + b d**2 / d_stop`` px to the right (``d_stop`` the
+        depth at which it stops), for ``(a, b)``.
     projectile : {"dark", "bright"}
         Palette when ``levels`` is None: a dark projectile on a light backdrop
         (grains 125 and 30), or a bright one on a dark backdrop.
@@ -166,6 +171,7 @@ class DropScene:
     surface_y_px: float = 180.0
     x_px: float = 320.37
     drift_px_per_s: float = 0.0
+    sideways: tuple = (0.0, 0.0)
     projectile: str = "dark"
     levels: tuple | None = None
     grains: bool = True
@@ -200,6 +206,9 @@ class DropScene:
         in_range("DropScene.rotation_deg", self.rotation_deg, -45.0, 45.0)
         if self.jpeg_quality is not None:
             in_range("DropScene.jpeg_quality", self.jpeg_quality, 1, 100)
+        if len(self.sideways) != 2:
+            raise InputError(f"DropScene: `sideways` must be 2 numbers (a, b), got "
+                             f"{self.sideways!r}.")
         if self.levels is not None and len(self.levels) != 4:
             raise InputError(f"DropScene: `levels` must be 4 grey levels (backdrop, small, "
                              f"large, projectile), got {self.levels!r}.")
@@ -404,17 +413,23 @@ def render_drop(scene: DropScene | None = None, **overrides):
         radii = colours = np.zeros(0)
         surface = float(scene.surface_y_px)
 
+    d_stop = scene.v0_m_s**2 / (2 * scene.deceleration_m_s2) / mpp  # px, where it stops
+
     def centre_at(t):
         y = surface + float(scene.bottom_depth_m(t)) / mpp - radius
         x = scene.x_px + scene.drift_px_per_s * max(t, -scene.v0_m_s / scene.g_m_s2)
+        d = max(float(scene.bottom_depth_m(t)), 0.0) / mpp
+        x += scene.sideways[0] * d + scene.sideways[1] * d * d / d_stop
         return float(x), float(y)
 
     # grains the projectile can reach move; the rest is drawn once
     t_stop = scene.v0_m_s / scene.deceleration_m_s2
     _, y_end = centre_at(t_stop)
     d_max = 2 * radii.max() if len(radii) else 0.0
+    path_x = [centre_at(t)[0] for t in np.linspace(0.0, t_stop, 65)]
     moving = (
-        (np.abs(centres[:, 0] - scene.x_px) < radius + 3 * d_max)
+        (centres[:, 0] > min(path_x) - radius - 3 * d_max)
+        & (centres[:, 0] < max(path_x) + radius + 3 * d_max)
         & (centres[:, 1] < y_end + radius + 3 * d_max)
     ) if len(radii) else np.zeros(0, bool)
     static = np.full((h, w), backdrop, np.float32)
@@ -637,6 +652,10 @@ def random_scene(seed, category=None, *, max_frames=500) -> DropScene:
               closing_s=float(rng.uniform(0.01, 0.06)), seed=int(seed))
     if category == "clean":
         kw.update(grains=False, ejecta=0, levels=(lv[0], lv[1], lv[2], lv[3]))
+    else:
+        # pushed aside by the grains (drawn apart, so the rest of a seed's draw stands)
+        kw.update(sideways=tuple(float(v) for v in np.random.default_rng(
+            [int(seed), 98]).uniform(-0.15, 0.15, 2)))
     if category == "appearance" and rng.random() < 0.75:
         marker = ("dot", "stripe", "highlight")[int(rng.integers(3))]
         level = float(rng.uniform(30, 60)) if marker == "highlight" else float(

@@ -169,6 +169,27 @@ def test_surface_correlation_length():
         assert _correlation_length(blocks) == pytest.approx(w, rel=0.25)
 
 
+def test_rendered_projectile_pushed_aside_follows_its_truth():
+    """The sideways motion in the bed: the truth's column is x + a d + b d^2 / d_stop at
+    penetration d (px, of the bottom), and the disk is drawn there (its dark pixels'
+    centroid, on a plain backdrop, within 0.02 px)."""
+    frames, truth = render_drop(n_frames=60, width_px=320, height_px=240, px_per_cm=8.0,
+                                fps=500.0, t_first_s=-0.02, surface_y_px=60.0, x_px=150.3,
+                                grains=False, ejecta=0, sideways=(0.15, -0.1),
+                                levels=(200.0, 120.0, 60.0, 30.0))
+    a = truth.attrs
+    d_stop = 2.38**2 / (2 * 0.0064 * 238 * 9.81) / a["m_per_px"]
+    radius = 0.5 * 0.0446 / a["m_per_px"]
+    d = np.maximum(truth["y_px"].to_numpy() + radius - a["surface_y_px"], 0.0)
+    assert d.max() > 40.0
+    np.testing.assert_allclose(truth["x_px"], 150.3 + 0.15 * d - 0.1 * d**2 / d_stop,
+                               atol=1e-6)
+    yy, xx = np.mgrid[0:240, 0:320]
+    for k in (0, 30, 59):
+        cover = np.clip((frames[k].astype(float) - 200.0) / (30.0 - 200.0), 0, 1)
+        assert (cover * xx).sum() / cover.sum() == pytest.approx(truth["x_px"][k], abs=0.02)
+
+
 def test_surface_of_rendered_bed():
     frames, truth = render_drop(n_frames=1, width_px=300, height_px=200, px_per_cm=10,
                                 surface_y_px=90, x_px=150, t_first_s=-0.2, ejecta=0)

@@ -20,7 +20,7 @@ import pytest
 
 from granimpact.errors import InputError
 from tracking import TrackOptions, render_drop, track_frames
-from tracking.artificial import CATEGORIES, random_scene
+from tracking.artificial import CATEGORIES, DropScene, random_scene
 
 TARGET_RMS = {"clean": 0.1, "grains": 0.15, "defects": 0.3}
 MAX_FRAMES = 120
@@ -99,7 +99,7 @@ def test_never_a_wrong_trajectory_without_a_flag(draw):
 # holds (both 320 x 240 px at 6 to 9 px/cm, where a grain is 2 to 4 px across). The
 # benchmark's table in docs/tracking-accuracy.md has the rates over many draws.
 KNOWN = {
-    "grains": "seed 1100, 6.0 px/cm: centre RMS 0.24 px (target 0.15), flagged by its "
+    "grains": "seed 1100, 6.0 px/cm: centre RMS 0.20 px (target 0.15), flagged by its "
               "0.18 px scatter",
     "defects": "seed 1411, 8.8 px/cm, strong gradient: stops, the surface found too ragged to "
                "trust (roughness 12.5 px, 64% of the projectile's radius: a grain kind near "
@@ -147,3 +147,43 @@ def test_an_edge_read_among_grains_is_set_aside_and_the_area_still_shows_it():
     r = track_frames(frames, TrackOptions(fps=clean.fps,
                                           surface_y_px=truth.attrs["surface_y_px"]))
     assert r.meta["checks"]["area"]["passed"], r.meta["checks"]["area"]
+
+
+def _drop_among(projectile_grey, seed):
+    """A slow drop into a disordered bed of grains 112 and 117 on a backdrop of 154."""
+    scene = DropScene(width_px=320, height_px=240, px_per_cm=12.0, fps=1000.0, v0_m_s=1.0,
+                      t_first_s=-0.03, n_frames=150, surface_y_px=85.0, x_px=160.3,
+                      levels=(154.0, 112.0, 117.0, projectile_grey), packing="disordered",
+                      bed_fill=1.05, ejecta=5, seed=seed)
+    frames, truth = render_drop(scene)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return track_frames(frames, TrackOptions(fps=scene.fps)), truth
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_a_centre_resting_on_a_few_directions_of_the_edge_is_warned(seed):
+    """A projectile of the grains' own grey (114.5, between grains of 112 and 117).
+
+    Among the grains its edge stands out only where the crater above it or a gap
+    of the backdrop's grey touches it: in the frames where under a fifth of the
+    edge has contrast, the centre rests on a few directions and takes their
+    errors whole, without scattering (over the robustness benchmark's draws such
+    frames were off by 0.18 px RMS). More than a tenth of the frames after impact
+    are such here, and the trajectory says so; a dark projectile in the same bed
+    passes the check.
+    """
+    r, truth = _drop_among(114.5, seed)
+    check = r.meta["checks"]["edge_share"]
+    d = r.trajectory.data
+    k0 = truth.attrs["impact_frame"]
+    after = d["flag"].isin(["ok", "low_contrast"]).to_numpy() & (d["frame"] > k0 + 2).to_numpy()
+    faint = after & (d["contrast"] < 0.2).to_numpy()
+    assert check["frames"] == faint.sum() > 0.1 * after.sum()
+    assert not check["passed"] and r.flagged
+    assert any("under 20% of the projectile's edge" in w for w in r.warnings)
+
+    r, _ = _drop_among(20.0, seed)
+    check = r.meta["checks"]["edge_share"]
+    assert check["passed"] and check["frames"] == 0
+    assert not any("projectile's edge stands out" in w for w in r.warnings)
