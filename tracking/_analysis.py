@@ -13,7 +13,8 @@ checks that decide whether the trajectory may be written:
   are flagged ``diameter``);
 - the path is continuous (a frame more than max(1 px, 6 robust sigma) off a
   local parabola through its neighbours, or farther from the previous frame
-  than the motion allows, is flagged ``jump``);
+  than the motion allows, or, after impact, found after a gap farther from the
+  last trusted frame than its speed there carries it, is flagged ``jump``);
 - the projectile is followed to the end (frames where it is in view but not
   found are counted);
 - the centre is precise among the grains: its scatter about a local
@@ -234,7 +235,8 @@ def analyse(tracker, source, opts, fps, fps_source, name, warn):
     radii = pos["radius_px"].to_numpy()
     bad_d = found & (flags != "edge") & (np.abs(radii / radius - 1) > 0.08)
     flags[bad_d] = "diameter"
-    bad_j = _jumps(frames, x, y, found & ~bad_d, k0, v_max=1.5 * ff.v0_px_per_frame + 2.0)
+    bad_j = _jumps(frames, x, y, found & ~bad_d, k0, v_max=1.5 * ff.v0_px_per_frame + 2.0,
+                   g_px=ff.g_px_per_frame2)
     flags[bad_j] = "jump"
     pos["flag"] = flags
     located = np.isin(flags, _LOCATED)
@@ -476,12 +478,20 @@ def _scatter(frames, x, y, use, window=9):
     return float(np.sqrt(np.mean(np.concatenate(res) ** 2))) if res else float("nan")
 
 
-def _jumps(frames, x, y, use, k0, *, v_max):
-    """Frames off a local parabola through their neighbours, or moved impossibly far."""
+def _jumps(frames, x, y, use, k0, *, v_max, g_px=0.0):
+    """Frames off a local parabola through their neighbours, or moved impossibly far.
+
+    Impossibly far: faster than ``v_max`` (px per frame) from the previous located frame;
+    and after impact, where frames were not located in between, farther from the last
+    trusted frame than the projectile could go in the gap, at 1.5 times its speed there
+    (the median step of the last five frames before it), gaining gravity's speed, plus
+    2 px (a short run of frames found after a gap is too short for the parabola).
+    """
     bad = np.zeros(len(frames), bool)
     idx = np.flatnonzero(use)
     if len(idx) < 7:
         return bad
+    _gaps(frames, x, y, idx[frames[idx] >= k0], g_px, bad)
     for side in (frames[idx] < k0, frames[idx] >= k0):
         sel = idx[side]
         if len(sel) < 7:
@@ -498,3 +508,19 @@ def _jumps(frames, x, y, use, k0, *, v_max):
     step = np.hypot(np.diff(x[idx]), np.diff(y[idx])) / np.diff(frames[idx])
     bad[idx[1:][step > v_max]] = True
     return bad
+
+
+def _gaps(frames, x, y, idx, g_px, bad, n_speed=5):
+    """Mark in ``bad`` the frames after a gap farther than the motion allows (see _jumps)."""
+    good = []  # trusted located frames so far
+    for i in idx:
+        if good and frames[i] - frames[good[-1]] > 1 and len(good) >= 2:
+            last = good[-n_speed - 1:]
+            dk = np.diff(frames[last])
+            speed = float(np.median(np.hypot(np.diff(x[last]), np.diff(y[last])) / dk))
+            gap = float(frames[i] - frames[good[-1]])
+            reach = 1.5 * speed * gap + 0.5 * abs(g_px) * gap**2 + 2.0
+            if math.hypot(x[i] - x[good[-1]], y[i] - y[good[-1]]) > reach:
+                bad[i] = True
+                continue
+        good.append(i)

@@ -333,3 +333,31 @@ def test_scale_from_radii():
     assert s.m_per_px == pytest.approx(0.001)
     s = scale_from_radii([20.0], diameter_m=0.04, px_per_cm=10.0)
     assert s.m_per_px == pytest.approx(0.001) and s.source == "px_per_cm"
+
+
+def test_a_frame_found_after_a_gap_farther_than_the_motion_allows_is_a_jump():
+    """After impact the projectile slows to 0.1 px per frame; frames 60-67 are not located
+    (lost among the grains). Found again 15 px to the side, it cannot have got there in
+    8 frames: a jump, and so is the next frame beside it; found where its motion leads,
+    it is not. A run that short is too short for the local parabola, and 15 px in 8 frames
+    is slower than the free fall's speed, so only the gap's reach sees it."""
+    from tracking._analysis import _jumps
+
+    frames = np.arange(80)
+    k0 = 20
+    t = np.maximum(frames - k0, 0).astype(float)
+    # free fall at 3 px/frame, then a deceleration to rest by frame 80
+    y = np.where(frames < k0, 3.0 * (frames - k0), 3.0 * t - 0.05 * t**2)
+    y = np.where(frames >= 50, y[50] + 0.1 * (frames - 50), y)
+    x = np.full(80, 100.0)
+    use = np.ones(80, bool)
+    use[60:68] = False
+    kw = dict(v_max=1.5 * 3.0 + 2.0, g_px=0.01)
+    assert not _jumps(frames, x, y, use, k0, **kw).any()
+    x2 = x.copy()
+    x2[68:70] -= 15.0
+    use2 = use.copy()
+    use2[70:] = False  # lost again after the two frames, as the disk leaves the view
+    bad = _jumps(frames, x2, y, use2, k0, **kw)
+    assert list(np.flatnonzero(bad)) == [68, 69]
+    assert not _jumps(frames, x, y, use2, k0, **kw).any()
