@@ -7,7 +7,9 @@ fraction of a pixel with trackpy on a coverage map
 (:func:`tracking.refine.refine_disk`). Until the appearance is learned (the
 first frame with the disk fully in view), the projectile is found in the
 region above the bed by :func:`tracking.detect.find_blob`, or where a person
-pointed (``start_xy``).
+pointed (``start_xy``). Once every frame is done, the few frames before the
+first detection, where a disk entering through the frame's edge shows only in
+part, are placed back along the path (``_Tracker._look_back``).
 
 Everything here works in the region of interest's pixels; the positions it
 returns are in the frame's.
@@ -43,6 +45,7 @@ _MEASURED_X = 0.05  # and on the column, below which the column is the path's
 # bed the grains push the projectile aside along a curve, and a longer line reaches back
 # toward the free fall
 _PATH_FRAMES = 10
+_LOOK_BACK = 4  # frames before the first detection kept, to place the projectile in
 
 
 def check_hints(opts: TrackOptions, shape):
@@ -104,6 +107,7 @@ class _Tracker:
         self._ref_ok = None
         self.start_failed = None
         self.seen_sign = 0
+        self.unseen = []  # (k, frame) of the last frames before the first detection
 
     # -- helpers -------------------------------------------------------------
     def _gain(self, frame):
@@ -255,8 +259,9 @@ class _Tracker:
         if self.appearance is None:
             if self.start_xy is not None and not self.history:
                 return self._record(k, "not_found")
-            return self._acquire(k, frame)
-        return self._follow(k, frame)
+            self._acquire(k, frame)
+        else:
+            self._follow(k, frame)
 
     def _start_at(self, k, frame):
         """Start where a person pointed: measure the radius there if it is not known."""
@@ -292,6 +297,10 @@ class _Tracker:
         max_r = 1.25 * self.radius_given if self.radius_given else 0.3 * self.w
         blob = find_blob(frame, bottom_row=int(bottom), polarity=self.sign, max_radius=max_r)
         if blob is None:
+            if not self.history:
+                # kept to look back once the projectile is found: a disk entering through
+                # the frame's edge is in view before it is whole enough to detect
+                self.unseen = [*self.unseen[-(_LOOK_BACK - 1):], (k, frame.copy())]
             return self._record(k, "not_found")
         self.seen_sign = blob.polarity
         if self.radius_given is not None and self.blob_radius is None:
@@ -305,6 +314,47 @@ class _Tracker:
         if not self._radius_ok(ref):
             return self._record(k, "not_found")
         self._accept(k, frame, ref, np.nan, self._gain(frame))
+
+    def _look_back(self):
+        """Place the projectile in the frames just before the first three found in a row.
+
+        Once the pass is done (the radius settled, those three refined with it): predicted
+        back along the parabola through them, and refined there; placed as a frame of the
+        pass would be (as a cut disk where the frame's edge cuts it), going back until a
+        frame does not hold it.
+        """
+        if len(self.history) < 3 or self.appearance is None:
+            return
+        # the three first found as they stand now: refined again with the settled radius
+        k0 = self.history[0][0]
+        first = [self.rows[k] for k in range(k0, k0 + 3) if k < len(self.rows)]
+        if len(first) < 3 or not all(r[3] and r[0] == k0 + i for i, r in enumerate(first)):
+            return
+        (k0, x0, y0), (k1, x1, y1), (k2, x2, y2) = (
+            (r[0], r[1] - self.ox, r[2] - self.oy) for r in first)
+        for k, frame in reversed(self.unseen):
+            if k != self.history[0][0] - 1 or self.rows[k][0] != k:
+                break
+            dt = k - k2
+            (px, vx), (py, vy) = (_parabola(k0 - k2, k1 - k2, a, b, c, dt)
+                                  for a, b, c in ((x0, x1, x2), (y0, y1, y2)))
+            ref = self._refine(frame, px, py, blur=0.5 * math.hypot(vx, vy))
+            if (not self._radius_ok(ref) or math.hypot(ref.x - px, ref.y - py) > 3.0
+                    or ref.in_frame_frac < 0.4
+                    or (ref.in_frame_frac < 0.999 and ref.contrast_frac < 0.25
+                        and ref.measured_y < _MEASURED_Y)):
+                break
+            score = self.appearance.quality_at(frame, ref.x, ref.y, gain=self._gain(frame))
+            if not score >= self.opts.min_score:
+                break
+            flag = "edge" if ref.in_frame_frac < 0.999 else "ok"
+            if ref.measured_x < _MEASURED_X:
+                ref = replace(ref, x=px)
+                self.column_from_path.append(k)
+            self.rows[k] = (k, ref.x + self.ox, ref.y + self.oy, True, flag, score,
+                            ref.contrast_frac, ref.radius)
+            self.history.insert(0, (k, ref.x, ref.y))
+        self.unseen = []
 
     def _follow(self, k, frame):
         R = self.radius
@@ -390,6 +440,7 @@ def run_pass(source: FrameSource, opts: TrackOptions, *, progress=False, desc=No
             bar.update(1)
     finally:
         bar.close()
+    tracker._look_back()
     if not tracker.rows:
         raise InputError(f"{source.path.name}: no frame could be decoded.")
     if tracker.start_frame >= len(tracker.rows):

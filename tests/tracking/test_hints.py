@@ -7,7 +7,7 @@ import pytest
 
 from granimpact.cli import main
 from granimpact.errors import InputError
-from tracking import TrackOptions, render_drop, track_frames, write_video
+from tracking import DropScene, TrackOptions, render_drop, track_frames, write_video
 
 
 def test_options_read_numbers_and_refuse_the_rest():
@@ -144,3 +144,29 @@ def test_a_projectile_leaving_the_frame_is_written_up_to_the_edge():
     # a frame whose column is carried along the path is one the frame's edge cuts
     carried = r.meta["column_from_path_frames"]
     assert set(flags[np.isin(d["frame"].to_numpy(), carried)]) <= {"edge"}
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_a_projectile_entering_through_the_top_is_placed_from_when_it_is_half_in_view(seed):
+    """A fast drop (3.2 m/s at 15 px/cm, 1500 fps) enters through the frame's top edge.
+
+    The detector finds it once its centre is in view; the frames before, where the
+    disk is cut by the edge but much of it shows, are placed once the pass is done,
+    back along the path from the first three found (refined with the settled radius).
+    The first placed has its centre 10 px above the frame (a 33 px radius), and each
+    is within 0.02 px of the truth; every frame with the centre in view is placed."""
+    scene = DropScene(width_px=320, height_px=240, px_per_cm=15.0, fps=1500.0, v0_m_s=3.2,
+                      t_first_s=-0.03, n_frames=80, surface_y_px=118.0, x_px=140.3,
+                      seed=seed)
+    frames, truth = render_drop(scene)
+    r = track_frames(frames, TrackOptions(fps=scene.fps))
+    d = r.trajectory.data
+    found = d["found"].to_numpy()
+    assert found[truth["in_view"].to_numpy()].all()
+    first = np.flatnonzero(found)[0]
+    radius = truth.attrs["radius_px"]
+    assert truth["y_px"][first] < -0.25 * radius
+    err = np.hypot(d["x_px"] - truth["x_px"], d["y_px"] - truth["y_px"]).to_numpy()
+    early = found & (truth["y_px"].to_numpy() < 0)
+    assert early.sum() >= 3 and err[early].max() < 0.02
+    assert set(d["flag"][early]) == {"edge"}
