@@ -154,11 +154,7 @@ class _Tracker:
         R = self.radius
         flag = "ok"
         if ref.in_frame_frac < 0.999:
-            if ref.in_frame_frac < 0.4 or (ref.contrast_frac < 0.25
-                                           and ref.measured_y < _MEASURED_Y):
-                # little of the disk left in view, or of its edge with contrast: too little
-                # to place it (where the part in view holds its row, its depth, it is
-                # placed: its column then follows the path, which barely moves sideways)
+            if _cut_unplaced(ref):
                 self.misses += 1
                 return self._record(k, "out_of_view" if ref.in_frame_frac < 0.4
                                     else "edge_lost", score=score)
@@ -340,9 +336,7 @@ class _Tracker:
                                   for a, b, c in ((x0, x1, x2), (y0, y1, y2)))
             ref = self._refine(frame, px, py, blur=0.5 * math.hypot(vx, vy))
             if (not self._radius_ok(ref) or math.hypot(ref.x - px, ref.y - py) > 3.0
-                    or ref.in_frame_frac < 0.4
-                    or (ref.in_frame_frac < 0.999 and ref.contrast_frac < 0.25
-                        and ref.measured_y < _MEASURED_Y)):
+                    or (ref.in_frame_frac < 0.999 and _cut_unplaced(ref))):
                 break
             score = self.appearance.quality_at(frame, ref.x, ref.y, gain=self._gain(frame))
             if not score >= self.opts.min_score:
@@ -397,6 +391,14 @@ class _Tracker:
     def positions(self):
         return pd.DataFrame(self.rows, columns=["frame", "x_px", "y_px", "found", "flag",
                                                 "score", "contrast", "radius_px"])
+
+
+def _cut_unplaced(ref):
+    """Whether a disk cut by the frame's edge shows too little to place: under 40% of its
+    edge in view, or of its edge with contrast too little to hold its row (where the part
+    in view holds its row, its depth, it is placed, its column following the path where
+    that part hardly holds it)."""
+    return ref.in_frame_frac < 0.4 or (ref.contrast_frac < 0.25 and ref.measured_y < _MEASURED_Y)
 
 
 def _parabola(t0, t1, f0, f1, f2, t):
