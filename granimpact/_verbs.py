@@ -290,7 +290,8 @@ def _register_demo(sub) -> None:
 def _sweep_line(m: dict, out) -> str:
     c = m["counts"]
     walls = [e["wall_s"] for e in m["runs"] if e["state"] == "finished" and e["wall_s"]]
-    mean = f", {sum(walls) / len(walls):.0f} s per run" if walls else ""
+    w = sum(walls) / len(walls) if walls else 0.0
+    mean = f", {w:.{0 if w >= 10 else 1}f} s per run" if walls else ""
     failed = f", {c['failed']} failed (errors in {out}/sweep.json)" if c["failed"] else ""
     return (f"wrote {out}/sweep.json: {c['finished']} of {len(m['runs'])} run(s) finished"
             f"{failed}{mean}; runs in {out}/runs/")

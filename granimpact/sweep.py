@@ -498,9 +498,13 @@ def _client(scheduler: str | None, n_runs: int, workers, threads):
             client.close()
         return
     w, t = local_layout(n_runs, workers=workers, threads=threads)
+    # the workers' own logs stay silent: a run's failure comes back through its future
+    # (and into the manifest), while on a loaded machine a worker whose heartbeat is late
+    # logs a traceback at ERROR level (it reconnects, or is being closed) that reads as a
+    # failure of the sweep
     cluster = LocalCluster(n_workers=w, threads_per_worker=1, processes=True,
                            dashboard_address=":0", memory_limit=0,
-                           silence_logs=logging.ERROR)
+                           silence_logs=logging.CRITICAL)
     client = Client(cluster)
     try:
         yield client, t, f"local: {w} run(s) at a time on {t} thread(s) each"
