@@ -145,7 +145,7 @@ class _Tracker:
     def _refine(self, frame, x, y, blur):
         # the edge is held to the circle of the radius once that is measured (3 clean frames)
         return refine_disk(frame, x, y, self.radius, blur=blur, min_contrast=self.min_contrast,
-                           known_radius=len(self.clean_radii) >= 3)
+                           known_radius=len(self.clean_radii) >= 3, noise=self.surface.noise)
 
     def _radius_ok(self, ref):
         return ref is not None and 0.75 * self.radius < ref.radius < 1.25 * self.radius

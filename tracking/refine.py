@@ -34,7 +34,8 @@ of the known radius :math:`R` at the current centre, a neutral value:
 - directions whose edge band holds a pixel more than 10% of the contrast
   (plus the noise) beyond either level: no mix of the two (a gap lighter or
   darker than a mid-grey projectile, between it and a grain). The noise is
-  the larger of the frame's (through ``min_contrast``) and four times the
+  the larger of three times the frame's (``noise``, at least 1.25 grey levels
+  for the rounding; without it a quarter of ``min_contrast``) and four times the
   spread of the projectile's level sampled just inside this edge: compression
   keeps noise and ringing near edges while it smooths the flat backdrop on
   which the frame's noise is measured (the surroundings' spread is left out:
@@ -197,13 +198,16 @@ _K_NOISE = 4.0  # the noise beyond a level that is still a mix, in the edge's no
 # a pixel beyond a level by more than _K_THIRD noise deviations plus _Q_THIRD grey levels is
 # a sign of a third level in the edge
 _K_THIRD, _Q_THIRD = 3.0, 2.0
+# the least noise a frame is taken to have, grey levels: the rounding of the levels to
+# integers, and the rendering of the edge's mix
+_NOISE_FLOOR = 1.25
 # edge band: from _IN px inside the radius to _OUT px outside (plus the blur); the
 # surroundings' level is sampled in the _OUT_W px beyond it
 _IN, _OUT, _OUT_W = 2.5, 1.5, 1.5
 
 
 def coverage_map(win, valid, cx, cy, radius, *, blur=0.0, min_contrast=10.0, n_bins=48,
-                 ring=None, known_radius=True):
+                 ring=None, known_radius=True, noise=None):
     """Coverage of each window pixel by a disk centred near (cx, cy) (window coordinates).
 
     Parameters
@@ -228,6 +232,9 @@ def coverage_map(win, valid, cx, cy, radius, *, blur=0.0, min_contrast=10.0, n_b
     known_radius : bool
         Whether ``radius`` is the disk's measured radius (to a few hundredths
         of a pixel), so that directions off the circle are set aside.
+    noise : float, optional
+        The frame's noise, grey levels (one standard deviation); None takes
+        a quarter of ``min_contrast``.
 
     Returns
     -------
@@ -286,10 +293,12 @@ def coverage_map(win, valid, cx, cy, radius, *, blur=0.0, min_contrast=10.0, n_b
     # a direction whose edge band holds a pixel beyond either level is no mix of the two
     # (a gap lighter or darker than a mid-grey projectile, between it and a grain): its
     # pixels carry no information here
-    # (plus the noise: the larger of the frame's, through ``min_contrast``, and the spread
+    # (plus the noise: the larger of the frame's, ``noise``, and the spread
     # of the projectile's level just inside its edge here, which compression keeps near
     # edges where it smooths the flat backdrop the frame's is measured on; not the
-    # surroundings', whose spread among grains is their texture, not noise)
+    # surroundings', whose spread among grains is their texture, not noise; nor the
+    # smallest usable contrast, which follows the projectile's own: against a backdrop
+    # far from its grey, a grain a tenth of that contrast beyond it passed for a mix)
     # (measured once per ring: the centre moves by a fraction of a pixel while it is kept)
     if ring.noise is None:
         resid = vals[inner] - ip[b[inner]]
@@ -297,7 +306,8 @@ def coverage_map(win, valid, cx, cy, radius, *, blur=0.0, min_contrast=10.0, n_b
         ring.noise = 1.4826 * float(np.partition(resid, resid.size // 2)[resid.size // 2]
                                     ) if resid.size >= 32 else 0.0
     local = ring.noise
-    beyond = _BEYOND + max(0.75 * min_contrast, _K_NOISE * local) / np.maximum(
+    frame_noise = 0.25 * min_contrast if noise is None else max(noise, _NOISE_FLOOR)
+    beyond = _BEYOND + max(3.0 * frame_noise, _K_NOISE * local) / np.maximum(
         np.abs(contrast), 1e-6)
     odd = band_good & ((raw < -beyond[b]) | (raw > 1.0 + beyond[b]))
     if odd.any():
@@ -320,7 +330,7 @@ def coverage_map(win, valid, cx, cy, radius, *, blur=0.0, min_contrast=10.0, n_b
 
 
 def refine_disk(frame, x, y, radius, *, blur=0.0, min_contrast=10.0, n_bins=48,
-                max_iterations=8, tol=0.01, known_radius=True):
+                max_iterations=8, tol=0.01, known_radius=True, noise=None):
     """Sub-pixel centre and area radius of a disk near (x, y).
 
     Parameters
@@ -344,6 +354,10 @@ def refine_disk(frame, x, y, radius, *, blur=0.0, min_contrast=10.0, n_bins=48,
         Whether ``radius`` is the disk's measured radius (to a few hundredths
         of a pixel: the tracker's, from the free fall), so that directions
         whose edge is off that circle are set aside; False for a first guess.
+    noise : float, optional
+        The frame's noise, grey levels: a pixel of the edge beyond either
+        level by more than three times this is no mix of the two. None
+        takes a quarter of ``min_contrast``.
 
     Returns
     -------
@@ -382,7 +396,7 @@ def refine_disk(frame, x, y, radius, *, blur=0.0, min_contrast=10.0, n_bins=48,
         iterations = it
         m, cfrac, vfrac, ring, follow, gained = coverage_map(
             win, valid, cx, cy, radius, blur=blur, min_contrast=min_contrast, n_bins=n_bins,
-            ring=ring, known_radius=known_radius)
+            ring=ring, known_radius=known_radius, noise=noise)
         res = refine_com_arr(m, m, mask_radius, np.array([[cy, cx]]), max_iterations=10,
                              engine="numba", characterize=False)
         ny, nx = float(res[0, 0]), float(res[0, 1])

@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 from granimpact.errors import InputError
-from tracking import TrackOptions, render_drop, track_frames
+from tracking import TrackOptions, refine_disk, render_drop, track_frames
 from tracking.artificial import CATEGORIES, DropScene, random_scene
 
 TARGET_RMS = {"clean": 0.1, "grains": 0.15, "defects": 0.3}
@@ -99,8 +99,8 @@ def test_never_a_wrong_trajectory_without_a_flag(draw):
 # holds (both 320 x 240 px at 6 to 9 px/cm, where a grain is 2 to 4 px across). The
 # benchmark's table in docs/tracking-accuracy.md has the rates over many draws.
 KNOWN = {
-    "grains": "seed 1100, 6.0 px/cm: centre RMS 0.20 px (target 0.15), flagged by its "
-              "0.18 px scatter",
+    "grains": "seed 1100, 6.0 px/cm: centre RMS 0.23 px (target 0.15), flagged by its "
+              "0.17 px scatter",
     "defects": "seed 1411, 8.8 px/cm, strong gradient: stops, the surface found too ragged to "
                "trust (roughness 12.5 px, 64% of the projectile's radius: a grain kind near "
                "the backdrop's grey)",
@@ -147,6 +147,31 @@ def test_an_edge_read_among_grains_is_set_aside_and_the_area_still_shows_it():
     r = track_frames(frames, TrackOptions(fps=clean.fps,
                                           surface_y_px=truth.attrs["surface_y_px"]))
     assert r.meta["checks"]["area"]["passed"], r.meta["checks"]["area"]
+
+
+def test_a_grain_a_little_beyond_the_projectiles_grey_is_no_mix_of_its_edge():
+    """Seed 211, frame 208: deep in the bed at 6 px/cm, a projectile of grey 147 among
+    grains of 134 and 205 on a backdrop of 239.
+
+    Where a grain of 134 touches the disk in a direction whose surroundings are the
+    light grains, its pixels in the edge band lie 22% of that edge's contrast beyond
+    the projectile's level: no mix of the two. The tracker's smallest usable contrast
+    (a fifth of the projectile's 92 grey levels against the backdrop) once stood for
+    the frame's noise in that test, which let them pass for coverage: the centre was
+    0.64 px off. The frame's own noise (nil here; 1.25 grey levels at least, for the
+    rounding) sets those directions aside: 0.11 px.
+    """
+    draw = random_scene(211, "grains")
+    frames, truth = render_drop(draw, n_frames=209)
+    k = 208
+    x, y = truth["x_px"][k], truth["y_px"][k]
+    frame = frames[k].astype(np.float32)
+    r = truth.attrs["radius_px"]
+    for dx, dy in [(0.6, 0.4), (-0.5, 0.3), (0.0, -0.6)]:
+        ref = refine_disk(frame, x + dx, y + dy, r, blur=0.38, min_contrast=0.2 * 92, noise=0.0)
+        assert np.hypot(ref.x - x, ref.y - y) < 0.15
+    old = refine_disk(frame, x + 0.6, y + 0.4, r, blur=0.38, min_contrast=0.2 * 92)
+    assert np.hypot(old.x - x, old.y - y) > 0.5
 
 
 def _drop_among(projectile_grey, seed):
