@@ -293,6 +293,7 @@ def analyse(tracker, source, opts, fps, fps_source, name, warn):
                                   f"{MAX_SURFACE_SAMPLING} px"}
     meta["checks"] = checks
     meta["column_from_path_frames"] = [int(k) for k in tracker.column_from_path]
+    meta["column_fitted_frames"] = sorted(tracker.column_fitted)
     meta["area_radius_shift_px"] = shift
     meta["flagged_frames"] = n_flagged
     meta["trusted"] = n_flagged <= MAX_FLAGGED * n_span and checks["free_fall_rms"]["passed"]

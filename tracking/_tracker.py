@@ -46,6 +46,10 @@ _MEASURED_X = 0.05  # and on the column, below which the column is the path's
 # toward the free fall
 _PATH_FRAMES = 10
 _LOOK_BACK = 4  # frames before the first detection kept, to place the projectile in
+# a column held by less than _HOLD_X of a whole edge is fitted with its neighbours' (within
+# _NEIGHBOURS frames), each weighted by its hold, where they hold it at least _HOLD_SUM
+_HOLD_X, _NEIGHBOURS, _HOLD_SUM = 0.3, 7, 1.5
+_FIT_TOL = 0.05  # px: the hold-weighted RMS of the neighbours about their parabola, at most
 
 
 def check_hints(opts: TrackOptions, shape):
@@ -98,6 +102,8 @@ class _Tracker:
         self.history = []  # (k, x, y) of found frames
         self.columns = []  # (y, x) of found frames whose column was measured
         self.column_from_path = []  # frames whose column is the path's, not measured
+        self.hold_x = {}  # frame -> share of a whole edge's hold on its column
+        self.column_fitted = []  # frames whose column is fitted with its neighbours'
         self.clean_radii = []
         self.misses = 0
         self.rows = []
@@ -167,6 +173,7 @@ class _Tracker:
         elif ref.contrast_frac < 0.5:
             flag = "low_contrast"
         self._record(k, flag, ref.x, ref.y, score, ref.contrast_frac, ref.radius)
+        self.hold_x[k] = ref.measured_x
         self.history.append((k, ref.x, ref.y))
         if ref.measured_x >= _MEASURED_X:
             self.columns.append((ref.y, ref.x))
@@ -347,8 +354,60 @@ class _Tracker:
                 self.column_from_path.append(k)
             self.rows[k] = (k, ref.x + self.ox, ref.y + self.oy, True, flag, score,
                             ref.contrast_frac, ref.radius)
+            self.hold_x[k] = ref.measured_x
             self.history.insert(0, (k, ref.x, ref.y))
         self.unseen = []
+
+    def _fit_columns(self):
+        """Columns the frame's own edge hardly holds, fitted with their neighbours'.
+
+        Deep in the bed, where little of the edge has contrast (among grains of the
+        projectile's grey, or with the backdrop's in the gaps beside it), a frame's
+        column rests on a few directions and takes their errors whole (up to a pixel,
+        jumping from frame to frame) while its row is still held. Each frame whose
+        column is held by under ``_HOLD_X`` of a whole edge gets the value at its frame
+        of a parabola in time fitted to the columns of the found frames within
+        ``_NEIGHBOURS`` frames (itself included) on its side of the impact and within a
+        radius of its row, each weighted by its hold (the inverse
+        of its variance, as the share of the edge that measures it), where they hold it
+        at least ``_HOLD_SUM`` whole edges together and scatter about that parabola by
+        at most ``_FIT_TOL`` (hold-weighted RMS); else it is left as it is. The guard
+        matters: where the better-held columns misread grains as edge, they are off by
+        up to a pixel while the weakly held ones are right, and the hold is then no
+        measure of the error. Rows are never changed: the depth is the measurement.
+        """
+        ks = np.array(sorted(self.hold_x), dtype=int)
+        if len(ks) < 5:
+            return
+        R = self.radius
+        w = np.clip(np.array([self.hold_x[k] for k in ks]), 0.0, 1.0)
+        x = np.array([self.rows[k][1] for k in ks])
+        y = np.array([self.rows[k][2] for k in ks])
+        # the grains push the projectile aside from the impact on: no parabola spans it
+        s = self.surface
+        in_bed = y - self.oy + R >= s.row_at(x - self.ox) - max(2.0, 2.0 * s.roughness_px)
+        fitted = {}
+        for i in np.flatnonzero(w < _HOLD_X):
+            # neighbours in time, on the same side of the impact, within a radius of depth
+            # (a fast projectile's column moves with its depth: few neighbours then)
+            near = ((np.abs(ks - ks[i]) <= _NEIGHBOURS) & (in_bed == in_bed[i])
+                    & (np.abs(y - y[i]) <= R))
+            if w[near].sum() < _HOLD_SUM or near.sum() < 5:
+                continue
+            t = (ks[near] - ks[i]).astype(float)
+            # the weighted parabola's value at t = 0
+            a = np.vstack([np.ones_like(t), t, t * t]).T * np.sqrt(w[near])[:, None]
+            coef, *_ = np.linalg.lstsq(a, x[near] * np.sqrt(w[near]), rcond=None)
+            # the neighbours must agree with the parabola: where the better-held columns
+            # scatter about it, the hold is no measure of their error
+            resid = x[near] - (coef[0] + coef[1] * t + coef[2] * t * t)
+            spread = np.sqrt(np.sum(w[near] * resid**2) / w[near].sum())
+            if np.isfinite(coef[0]) and spread <= _FIT_TOL:
+                fitted[ks[i]] = float(coef[0])
+        for k, xf in fitted.items():
+            r = self.rows[k]
+            self.rows[k] = (r[0], xf, *r[2:])
+            self.column_fitted.append(int(k))
 
     def _follow(self, k, frame):
         R = self.radius
@@ -443,6 +502,7 @@ def run_pass(source: FrameSource, opts: TrackOptions, *, progress=False, desc=No
     finally:
         bar.close()
     tracker._look_back()
+    tracker._fit_columns()
     if not tracker.rows:
         raise InputError(f"{source.path.name}: no frame could be decoded.")
     if tracker.start_frame >= len(tracker.rows):

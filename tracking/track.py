@@ -161,7 +161,10 @@ def track_video(path, options: TrackOptions | None = None, *, out=None, overlay=
         ``v0_m_s``, ``v0_err_m_s``, ``g_fit_m_s2``, ``checks``,
         ``column_from_path_frames`` (frames of a disk cut by the frame's edge
         whose row was measured but whose column is carried along the path's
-        line) and the options.
+        line), ``column_fitted_frames`` (frames whose column the edge hardly
+        held, under 30% of a whole edge's hold, fitted with their neighbours'
+        columns, each weighted by its hold; their rows are as measured) and
+        the options.
 
     Raises
     ------

@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 from granimpact.errors import InputError
-from tracking import TrackOptions, refine_disk, render_drop, track_frames
+from tracking import TrackOptions, _tracker, refine_disk, render_drop, track_frames
 from tracking.artificial import CATEGORIES, DropScene, random_scene
 
 TARGET_RMS = {"clean": 0.1, "grains": 0.15, "defects": 0.3}
@@ -172,6 +172,32 @@ def test_a_grain_a_little_beyond_the_projectiles_grey_is_no_mix_of_its_edge():
         assert np.hypot(ref.x - x, ref.y - y) < 0.15
     old = refine_disk(frame, x + 0.6, y + 0.4, r, blur=0.38, min_contrast=0.2 * 92)
     assert np.hypot(old.x - x, old.y - y) > 0.5
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_a_column_the_edge_hardly_holds_is_fitted_with_its_neighbours(seed, monkeypatch):
+    """A projectile of the grains' own grey (114.5, between grains of 112 and 117).
+
+    Deep in the bed its column rests on the few directions where the crater or a gap
+    shows its edge, and takes their errors whole; fitted with its neighbours' columns,
+    each weighted by the share of the edge that holds it, it comes closer to the
+    truth (over the 31 and 28 frames fitted: 0.010 and 0.015 px RMS without, 0.006
+    and 0.009 px with). The same footage tracked without the fit gives the comparison; the rows,
+    and the columns the edge holds, are the same either way.
+    """
+    fitted, truth = _drop_among(114.5, seed)
+    monkeypatch.setattr(_tracker, "_HOLD_X", 0.0)  # no column is fitted
+    plain, _ = _drop_among(114.5, seed)
+    ks = np.array(fitted.meta["column_fitted_frames"], dtype=int)
+    assert len(ks) > 20 and plain.meta["column_fitted_frames"] == []
+    f, p = fitted.trajectory.data, plain.trajectory.data
+    np.testing.assert_array_equal(f["y_px"], p["y_px"])
+    other = np.setdiff1d(np.flatnonzero(f["found"].to_numpy()), ks)
+    np.testing.assert_array_equal(f["x_px"].to_numpy()[other], p["x_px"].to_numpy()[other])
+    tx = truth["x_px"].to_numpy()[ks]
+    rms_fit = np.sqrt(np.mean((f["x_px"].to_numpy()[ks] - tx) ** 2))
+    rms_plain = np.sqrt(np.mean((p["x_px"].to_numpy()[ks] - tx) ** 2))
+    assert rms_fit < 0.8 * rms_plain, (rms_fit, rms_plain)
 
 
 def _drop_among(projectile_grey, seed):
