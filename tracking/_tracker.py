@@ -192,14 +192,15 @@ class _Tracker:
                 self.radius = float(np.median(self.clean_radii[-15:]))
             if not settled and len(self.clean_radii) >= _SETTLE:
                 self._redo_pending()
-        if flag != "edge":
-            if self.appearance is None or abs(self.appearance.radius - self.radius) > 0.5:
-                if ref.contrast_frac > 0.9:
-                    self.appearance = Appearance(frame, ref.x, ref.y, self.radius,
-                                                 contrast=self.contrast, gain=gain)
-            else:
-                # follow slow changes (illumination across the frame, blur, a turning mark)
-                self.appearance.learn(frame, ref.x, ref.y, gain=gain)
+        if self.appearance is None or abs(self.appearance.radius - self.radius) > 0.5:
+            if flag != "edge" and ref.contrast_frac > 0.9:
+                self.appearance = Appearance(frame, ref.x, ref.y, self.radius,
+                                             contrast=self.contrast, gain=gain)
+        else:
+            # follow slow changes (illumination across the frame, blur, a turning mark),
+            # also in a disk the frame's edge cuts (its part in view): leaving the view
+            # through a vignetted corner it darkens by more than the match allows
+            self.appearance.learn(frame, ref.x, ref.y, gain=gain)
 
     def _path_column(self, x, y):
         """The projectile's column at row y on the line through the last measured columns

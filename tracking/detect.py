@@ -259,19 +259,27 @@ class Appearance:
         r = self.m + search + 1
         return r <= x <= w - 1 - r and r <= y <= h - 1 - r
 
+    def _inside(self, shape, x, y):
+        """Which of the template's samples, centred at (x, y), lie in a frame of ``shape``."""
+        h, w = shape
+        off = np.arange(-self.m, self.m + 1, dtype=np.float64)
+        return ((x + off)[None, :] >= 0) & ((x + off)[None, :] <= w - 1) & (
+            (y + off)[:, None] >= 0) & ((y + off)[:, None] <= h - 1)
+
     def learn(self, frame, x, y, *, gain=1.0, rate=0.2):
-        """Blend the view of the disk at (x, y) into the template."""
+        """Blend the view of the disk at (x, y) into the template: the part in the frame,
+        where the frame's edge cuts the disk (the rest, the frame's edge repeated, is not
+        the disk)."""
         new = self._patch(frame, x, y) / np.float32(gain)
-        self.template += np.float32(rate) * (new - self.template)
+        step = np.float32(rate) * (new - self.template)
+        if not self.fits(frame.shape, x, y, 0):
+            step *= self._inside(frame.shape, x, y)
+        self.template += step
 
     def quality_at(self, frame, x, y, *, gain=1.0):
         """Match quality of the template centred at (x, y), over the part in the frame."""
-        h, w = frame.shape
         patch = self._patch(frame, x, y)
-        off = np.arange(-self.m, self.m + 1, dtype=np.float64)
-        inside = ((x + off)[None, :] >= 0) & ((x + off)[None, :] <= w - 1) & (
-            (y + off)[:, None] >= 0) & ((y + off)[:, None] <= h - 1)
-        wgt = self.mask * inside
+        wgt = self.mask * self._inside(frame.shape, x, y)
         tot = float(wgt.sum())
         if tot < 0.2 * self.weight:
             return float("nan")

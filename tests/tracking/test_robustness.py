@@ -59,6 +59,14 @@ def draw(request):
     return request.param, scene, truth, result
 
 
+def _tracked(scene):
+    """The truth of a draw rendered, and its tracking with no hint but the recording rate."""
+    frames, truth = render_drop(scene)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return truth, track_frames(frames, TrackOptions(fps=scene.fps))
+
+
 def _misses(scene, truth, result):
     """The targets a written trajectory misses, with the measured values."""
     a = truth.attrs
@@ -128,11 +136,7 @@ def test_an_edge_read_among_grains_is_set_aside_and_the_area_still_shows_it():
     warns here (0.17 px): it no longer means the centre is off, only that the edge
     read more than the disk among the grains. A clean draw passes the area check.
     """
-    draw = random_scene(133, "grains")
-    frames, truth = render_drop(draw)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        r = track_frames(frames, TrackOptions(fps=draw.fps))
+    truth, r = _tracked(random_scene(133, "grains"))
     d = r.trajectory.data
     after = (d["t_s"] > 0.005).to_numpy() & d["found"].to_numpy()
     err = np.hypot(d["x_px"] - truth["x_px"], d["y_px"] - truth["y_px"]).to_numpy()[after]
@@ -172,6 +176,27 @@ def test_a_grain_a_little_beyond_the_projectiles_grey_is_no_mix_of_its_edge():
         assert np.hypot(ref.x - x, ref.y - y) < 0.15
     old = refine_disk(frame, x + 0.6, y + 0.4, r, blur=0.38, min_contrast=0.2 * 92)
     assert np.hypot(old.x - x, old.y - y) > 0.5
+
+
+def test_a_disk_leaving_through_a_vignetted_corner_is_followed_to_the_edge():
+    """Seed 8081 (illumination): 320 x 240 px, 27% vignetting, a projectile 28 grey levels
+    lighter than the backdrop, 66 px across, going out through the frame's bottom.
+
+    Its template was learned only where the disk was whole; leaving through the darkened
+    corner, the part in view grew up to 14% (30 grey levels) darker than it, where the
+    match allows an RMS difference of 40% of the 28 levels' contrast: its 9 last in-view
+    frames were lost, every one of them refined to within 0.05 px. The template goes on
+    learning from the part in view.
+    """
+    truth, r = _tracked(random_scene(8081, "illumination"))
+    d = r.trajectory.data
+    in_view = truth["in_view"].to_numpy()
+    found = d["found"].to_numpy()
+    assert found[in_view].all(), np.flatnonzero(in_view & ~found)
+    cut = in_view & truth["at_edge"].to_numpy()
+    assert cut.sum() >= 9
+    err = np.hypot(d["x_px"] - truth["x_px"], d["y_px"] - truth["y_px"]).to_numpy()[cut]
+    assert err.max() < 0.15, err
 
 
 @pytest.mark.parametrize("seed", [1, 2])
