@@ -50,6 +50,10 @@ class Surface:
         Noise standard deviation of the backdrop, grey levels.
     threshold : float
         Difference from the local backdrop that counts as grain, grey levels.
+    near_threshold : float
+        Share of the columns whose first grain differs from the backdrop by
+        under 1.5 times the threshold (a grain kind near it: see
+        :func:`find_surface`).
     correlation_columns : float
         Columns over which neighbouring tops are alike (the integrated
         autocorrelation time of their residuals about the line, at least 1):
@@ -69,6 +73,7 @@ class Surface:
     background: float = float("nan")
     noise: float = float("nan")
     threshold: float = float("nan")
+    near_threshold: float = 0.0
     correlation_columns: float = 1.0
     reason: str = ""
 
@@ -91,6 +96,19 @@ _SHEAR_PX = 3.0
 """A surface found tilted by more than this across half the frame is found again on the frame
 sheared level (see :func:`find_surface`), px."""
 
+_REL_THRESH = 0.1
+"""Share of the bed's strong contrasts (the 90th percentile of the difference from the
+backdrop below the bed's first rows) that a pixel's difference must exceed to count as
+grain; at 5%, noise and compression cross it above the bed."""
+
+_HIDDEN_PX = 3.0
+"""Rise of the surface found with half the threshold beyond which the first search missed a
+whole layer of a faint grain kind (:func:`find_surface`), px."""
+
+_NEAR_SHARE = 0.06
+"""Share of the columns whose first grain lies within 1.5 times the threshold from which the
+surface is found again with half the threshold (:func:`find_surface`)."""
+
 
 def find_surface(frame, *, exclude_x=None, below_y=None, top_rows=None):
     """Find the bed's initial surface in a frame (backdrop above, grains below).
@@ -104,10 +122,36 @@ def find_surface(frame, *, exclude_x=None, below_y=None, top_rows=None):
     deeper than the bed's (0.55 px of surface on the draw where this was found,
     1280 px wide, turned 2 degrees, 261 columns missed on the high side). Where
     the second search fails, the first is returned.
+
+    A grain kind whose difference from the backdrop lies near the threshold that
+    counts as grain (a tenth of the bed's strong contrasts, :func:`_find_surface`)
+    is seen in some columns and not in others (vignetting, noise), whose tops are
+    then the other kind's beneath: the surface found lies deep and ragged. Where
+    at least :data:`_NEAR_SHARE` of the columns' first grains differ from the
+    backdrop by under 1.5 times the threshold, such a kind is there, and the
+    surface is found again with half the threshold (held-out seed 8163: a kind
+    15.5 grey levels from the backdrop against a threshold of 15.0, the surface
+    35 px deep, 0.01 px with half the threshold; suite seed 1411, 1.3 px deep and
+    0.28 px). The share measured: 10-61% of the columns on 7 draws where half the
+    threshold finds the surface better, at most 3% on 9 noisy, compressed draws
+    where it finds their noise or the compression's ripples above the grains.
+    Where the kind is under the threshold everywhere, the bed's top layer is not
+    seen at all and the surface found is the layer beneath, smooth and a grain
+    deep, or that layer's few grains bright enough among it (18-21 px deep on
+    four of twelve test beds, at 23.8 px/cm): where half the threshold finds the
+    surface higher by more than :data:`_HIDDEN_PX`, no rougher, that one is kept
+    (on compressed frames it is at most 1.6 px higher, its ripples counted in
+    some columns).
     """
-    s = _find_surface(frame, exclude_x=exclude_x, below_y=below_y, top_rows=top_rows)
+    kw = dict(exclude_x=exclude_x, below_y=below_y, top_rows=top_rows)
+    s, low = _find_surface(frame, **kw, rel_thresh=(_REL_THRESH, 0.5 * _REL_THRESH))
     if not s.ok:
         return s
+    rel = _REL_THRESH
+    if low.ok and (s.near_threshold >= _NEAR_SHARE
+                   or (s.y_px - low.y_px > _HIDDEN_PX
+                       and low.roughness_px <= s.roughness_px)):
+        s, rel = low, 0.5 * _REL_THRESH
     h, w = frame.shape
     slope = math.tan(math.radians(s.tilt_deg))
     if abs(slope) * 0.5 * w <= _SHEAR_PX:
@@ -120,7 +164,8 @@ def find_surface(frame, *, exclude_x=None, below_y=None, top_rows=None):
                       cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
     if below_y is not None and exclude_x is not None:
         below_y = below_y - slope * (0.5 * (exclude_x[0] + exclude_x[1]) - s.x_mean_px)
-    s2 = _find_surface(level, exclude_x=exclude_x, below_y=below_y, top_rows=top_rows)
+    (s2,) = _find_surface(level, exclude_x=exclude_x, below_y=below_y, top_rows=top_rows,
+                          rel_thresh=(rel,))
     if not s2.ok:
         return s
     # back to the frame's rows: a top at row r of the sheared frame, column x, lies at
@@ -130,8 +175,11 @@ def find_surface(frame, *, exclude_x=None, below_y=None, top_rows=None):
                    tilt_deg=math.degrees(math.atan(slope2)))
 
 
-def _find_surface(frame, *, exclude_x=None, below_y=None, top_rows=None):
-    """One search for the surface (:func:`find_surface`), with the coarse row level.
+def _find_surface(frame, *, exclude_x=None, below_y=None, top_rows=None,
+                  rel_thresh=(_REL_THRESH,)):
+    """One search for the surface (:func:`find_surface`), with the coarse row level, for
+    each of the thresholds ``rel_thresh`` (the texture, the coarse row and the backdrop
+    found once for them all).
 
     Brightness does not enter: the bed is told from the backdrop by its
     texture (the grains' edges), and each column's top by its difference from
@@ -151,11 +199,14 @@ def _find_surface(frame, *, exclude_x=None, below_y=None, top_rows=None):
     top_rows : int, optional
         Rows at the top of the frame that show only the backdrop (default: the
         top 5%, at least 3).
+    rel_thresh : tuple of float
+        Shares of the bed's strong contrasts a pixel's difference must exceed
+        to count as grain (:data:`_REL_THRESH`), one search each.
 
     Returns
     -------
-    Surface
-        False with the reason when the frame shows no bed.
+    list of Surface
+        One per threshold; false with the reason when the frame shows no bed.
 
     Notes
     -----
@@ -167,14 +218,20 @@ def _find_surface(frame, *, exclude_x=None, below_y=None, top_rows=None):
        two.
     2. Each column's backdrop level is the median of the 20 rows ending 6 px
        above the coarse row (then a running median over 15 columns, which
-       removes a projectile or an ejected grain). A pixel belongs to the bed
-       when it differs from its column's backdrop by more than six noise
-       deviations of the smoothed backdrop (and at least 4 grey levels, and
-       10% of the bed's strong contrasts, the 90th percentile of the
-       difference below the coarse row: a grain kind closer to the
-       backdrop's grey than that is not seen where the other kind is strong,
-       and the surface found is the other kind's tops; at 5%, noise and
-       compression cross the threshold above the bed).
+       removes a projectile or an ejected grain), carried down the column along
+       the backdrop's own change over those rows (the difference of their
+       lower and upper halves' medians, a running median over 31 columns):
+       vignetting or a gradient moves the backdrop by a few grey levels
+       between that band and the bed, as much as the threshold below on a
+       compressed frame, which then finds a column's top in the backdrop
+       above it. A pixel belongs to the bed when it differs from its
+       column's backdrop by more than six noise deviations of the smoothed
+       backdrop (and at least 4 grey levels, and ``rel_thresh`` of the bed's
+       strong contrasts, the 90th percentile of the difference below the
+       coarse row: at 5%, noise and compression cross the threshold above
+       the bed; a grain kind near the threshold is :func:`find_surface`'s
+       to handle), in this row and the next (JPEG rings above the grains'
+       tops by about the threshold, a ripple a row high).
     3. In each column the top is where the profile crosses half-way between
        the backdrop and the first grain it meets (whatever that grain's tone),
        interpolated between rows (:func:`_column_tops`: the first grain's own
@@ -184,6 +241,16 @@ def _find_surface(frame, *, exclude_x=None, below_y=None, top_rows=None):
        the median (the projectile, ejecta) are dropped; a straight line fitted
        to the rest gives the tilt, their mean the surface row.
     """
+    prep = _backdrop(frame, exclude_x=exclude_x, top_rows=top_rows)
+    if isinstance(prep, Surface):
+        return [prep] * len(rel_thresh)
+    return [_tops_at(frame, prep, rel, below_y=below_y) for rel in rel_thresh]
+
+
+def _backdrop(frame, *, exclude_x=None, top_rows=None):
+    """What :func:`_find_surface` finds whatever the threshold (steps 1 and 2 of its
+    notes): a dict of what the search for the tops needs, or a false :class:`Surface`
+    saying why there is none."""
     h, w = frame.shape
     if top_rows is None:
         top_rows = max(3, int(0.05 * h))
@@ -225,25 +292,46 @@ def _find_surface(frame, *, exclude_x=None, below_y=None, top_rows=None):
     back = np.median(sm[b0:b1], axis=0).astype(np.float32)
     back = cv2.medianBlur(back.reshape(1, -1), 5).ravel()
     back = _running_median(back, 15)
+    # the backdrop's change down the frame (vignetting, a gradient), per column, from the
+    # band's upper and lower halves, carried on below it: over the 25 rows to the bed a
+    # gradient of 20% across the frame moves the backdrop by a few grey levels
+    mid = (b0 + b1) // 2
+    grad = (np.median(sm[mid:b1], axis=0) - np.median(sm[b0:mid], axis=0)) / (
+        0.5 * (b1 - b0))
+    grad = _running_median(grad.astype(np.float32), 31)
     if not keep_cols.all():  # the projectile's columns: the backdrop beside them
         back[~keep_cols] = np.interp(cols[~keep_cols], cols[keep_cols], back[keep_cols])
-    d = np.abs(sm - back[None, :])
+        grad[~keep_cols] = np.interp(cols[~keep_cols], cols[keep_cols], grad[keep_cols])
+    level_px = float(np.median(back))
+    back = back[None, :] + grad[None, :] * (
+        np.arange(h, dtype=np.float32)[:, None] - np.float32(0.5 * (b0 + b1 - 1)))
+    d = np.abs(sm - back)
     band = d[b0:b1, keep_cols]
     noise = 1.4826 * float(np.median(np.abs(band - np.median(band))))
     raw_noise = 1.4826 * float(np.median(np.abs(np.diff(frame[b0:b1], axis=1)))) / np.sqrt(2)
     below = d[y_c:min(h, y_c + max(10, int(0.1 * h))), keep_cols]
-    thresh = max(6.0 * noise, 4.0, 0.1 * float(np.percentile(below, 90)))
+    return dict(keep_cols=keep_cols, y_c=y_c, b0=b0, b1=b1, back=back, noise=noise,
+                raw_noise=raw_noise, strong=float(np.percentile(below, 90)), ratio=ratio,
+                level_px=level_px)
+
+
+def _tops_at(frame, prep, rel_thresh, *, below_y=None):
+    """The search for the columns' tops of :func:`_find_surface`, at one threshold."""
+    h, w = frame.shape
+    keep_cols, y_c, b0, b1, back = (prep[k] for k in ("keep_cols", "y_c", "b0", "b1", "back"))
+    noise, raw_noise, ratio = prep["noise"], prep["raw_noise"], prep["ratio"]
+    thresh = max(6.0 * noise, 4.0, rel_thresh * prep["strong"])
     # decide on the smoothed image where it is noisy; locate the edge on the frame itself
     # or, with noise, one smoothed along the columns only: smoothed across them, the
     # sides of two grains that nearly touch fill the narrow gap between them
     if thresh < 8.0 * noise or raw_noise > 1.0:
-        sd = cv2.GaussianBlur(frame, (1, 5), 0.0, sigmaY=0.7) - back[None, :]
-        d = np.abs(cv2.GaussianBlur(frame, (0, 0), 0.7) - back[None, :])
+        sd = cv2.GaussianBlur(frame, (1, 5), 0.0, sigmaY=0.7) - back
+        d = np.abs(cv2.GaussianBlur(frame, (0, 0), 0.7) - back)
     else:
-        sd = frame - back[None, :]
+        sd = frame - back
         d = np.abs(sd)
     start = max(b0, y_c - 25)
-    hit = d[start:] > thresh
+    hit = _two_rows(d[start:] > thresh)
     searched = keep_cols.copy()
     if below_y is not None and not keep_cols.all():
         low = int(math.ceil(below_y))
@@ -254,11 +342,12 @@ def _find_surface(frame, *, exclude_x=None, below_y=None, top_rows=None):
     floor = np.where(keep_cols, start, start if below_y is None else max(start, low))
     use = np.flatnonzero(any_col & searched & (first > floor) & (first < h - 3))
     if len(use) < 0.3 * w:
-        return fail("too few image columns show the bed's top; pass --surface-y-px",
-                    texture_ratio=ratio, noise=raw_noise, threshold=thresh)
+        return Surface(ok=False, reason="too few image columns show the bed's top; pass "
+                       "--surface-y-px", texture_ratio=ratio, noise=raw_noise,
+                       threshold=thresh)
     band = sd[b0:b1, keep_cols]
     sd_noise = 1.4826 * float(np.median(np.abs(band - np.median(band))))
-    tops = _column_tops(sd, d, first[use], use, start, thresh, noise=sd_noise)
+    tops, levels = _column_tops(sd, d, first[use], use, start, thresh, noise=sd_noise)
     xs = use.astype(float)
     med = float(np.median(tops))
     mad = 1.4826 * float(np.median(np.abs(tops - med)))
@@ -270,8 +359,9 @@ def _find_surface(frame, *, exclude_x=None, below_y=None, top_rows=None):
                    correlation_columns=autocorrelation_time(resid),
                    n_columns=int(len(tops)), tilt_deg=float(np.degrees(np.arctan(slope))),
                    x_mean_px=float(xs.mean()), confidence=float(len(tops)) / w,
-                   texture_ratio=ratio, background=float(np.median(back)),
-                   noise=raw_noise, threshold=thresh)
+                   texture_ratio=ratio, background=prep["level_px"],
+                   noise=raw_noise, threshold=thresh,
+                   near_threshold=float(np.mean(levels[keep] < 1.5 * thresh)))
 
 
 def _column_tops(sd, d, first, cols, start, thresh, *, noise=0.0, depth=5, passes=2):
@@ -302,8 +392,10 @@ def _column_tops(sd, d, first, cols, start, thresh, *, noise=0.0, depth=5, passe
 
     Returns
     -------
-    ndarray
+    tops : ndarray
         The top in each column, px (pixel centres at whole rows).
+    levels : ndarray
+        The first grain's level in each column, grey levels.
 
     Notes
     -----
@@ -365,7 +457,7 @@ def _column_tops(sd, d, first, cols, start, thresh, *, noise=0.0, depth=5, passe
         j = np.flatnonzero(dip)
         q = p[j] + 1 + np.argmax(falls[:, j], axis=0)
         rr = np.arange(h)[:, None]
-        hit = (d[:, cols[j]] > thresh) & (rr >= q[None, :])
+        hit = _two_rows(d[:, cols[j]] > thresh) & (rr >= q[None, :])
         again = hit.any(axis=0) & (q < h - 3)
         first[j[again]] = np.argmax(hit[:, again], axis=0)
     half = 0.5 * lev
@@ -381,7 +473,15 @@ def _column_tops(sd, d, first, cols, start, thresh, *, noise=0.0, depth=5, passe
     d1 = sv[row, idx]
     d0 = sv[row - 1, idx]
     frac = np.clip((half - d0) / np.maximum(d1 - d0, 1e-6), 0.0, 1.0)
-    return row - 1 + frac
+    return row - 1 + frac, lev
+
+
+def _two_rows(over):
+    """Where a column is over the threshold in this row and the next (a grain's top, not a
+    ripple of compression or a noise spike one row high)."""
+    both = np.zeros_like(over)
+    both[:-1] = over[:-1] & over[1:]
+    return both
 
 
 def _running_median(v, k):

@@ -198,6 +198,55 @@ def test_surface_of_rendered_bed():
     assert s.y_px == pytest.approx(truth.attrs["surface_y_px"], abs=1.0)
 
 
+def _surface_errors(**kw):
+    """Found minus true surface row on the first frame of six beds (seeds 0-5), px."""
+    scene = dict(n_frames=1, width_px=320, height_px=240, px_per_cm=14.6, surface_y_px=172,
+                 x_px=115, t_first_s=-0.2, ejecta=0, packing="disordered",
+                 levels=(142.0, 113.0, 202.0, 180.0))
+    scene.update(kw)
+    out = []
+    for seed in range(6):
+        frames, truth = render_drop(seed=seed, **scene)
+        s = find_surface(frames[0].astype(np.float32))
+        assert s.ok, s.reason
+        out.append(s.y_px - truth.attrs["surface_y_px"])
+    return np.array(out)
+
+
+@pytest.mark.parametrize("light", [
+    {},
+    {"gradient": (0.0, -0.3), "noise": 2.5},
+    {"vignetting": 0.25, "noise": 2.5},
+])
+def test_surface_of_a_compressed_bed_lit_unevenly(light):
+    """JPEG at quality 52 rings above the grains' tops by about the threshold, a ripple a
+    row high; the backdrop's change down the frame (a gradient, vignetting) adds a few grey
+    levels between the rows it is measured on and the bed. Counted as grain, the ripples
+    put a fifth of the columns' tops 3-30 px high: the surface 0.7-1.0 px high on average
+    over these beds. A top must hold over two rows, and the backdrop is carried down its
+    column along its own change: within 0.25 px on average."""
+    e = _surface_errors(jpeg_quality=52, **light)
+    assert abs(e.mean()) < 0.25, e
+    assert np.abs(e).max() < 0.5, e
+
+
+@pytest.mark.parametrize("px_per_cm", [8.1, 23.8])
+@pytest.mark.parametrize("levels", [(217.0, 232.5, 66.0, 17.0), (35.0, 19.3, 214.6, 221.7)])
+def test_surface_with_a_grain_kind_near_the_threshold(levels, px_per_cm):
+    """One grain kind 15-16 grey levels from the backdrop, the other 150-180: the threshold
+    (a tenth of the strong contrast) lies near the weak kind's level. Seen in some columns
+    only, the others reaching down to grains beneath, it left the surface 0.2-0.4 px deep
+    on average at 8.1 px/cm (0.56 at most); not seen at all, the surface found was the
+    layer beneath, smooth, 18-21 px deep (four of these twelve beds, at 23.8 px/cm). The
+    share of first grains near the threshold, or a surface found higher with half the
+    threshold, tells, and half of it is used. Measured now: within 0.1 px on average, 0.4 px
+    at most (one bed at 8.1 px/cm, where the weak kind is 1.7 times the threshold and its
+    2-3 px grains' partly covered pixels fall below it in some columns)."""
+    e = _surface_errors(levels=levels, px_per_cm=px_per_cm)
+    assert abs(e.mean()) < 0.1, e
+    assert np.abs(e).max() < 0.45, e
+
+
 @pytest.mark.parametrize("seed", [1, 2])
 def test_surface_of_a_bed_seen_by_a_turned_camera(seed):
     """A camera turned by 2.5 degrees, 1280 px wide at 30 px/cm: the bed's top rises 28 px

@@ -103,15 +103,12 @@ def test_never_a_wrong_trajectory_without_a_flag(draw):
     assert not misses or result.flagged, (category, misses)
 
 
-# Measured: these sampled draws miss a target, each flagged or stopped, so the test above
-# holds (both 320 x 240 px at 6 to 9 px/cm, where a grain is 2 to 4 px across). The
-# benchmark's table in docs/tracking-accuracy.md has the rates over many draws.
+# Measured: this sampled draw misses a target, flagged, so the test above holds (320 x 240
+# px at 6 px/cm, where a grain is 2 to 3 px across). The benchmark's table in
+# docs/tracking-accuracy.md has the rates over many draws.
 KNOWN = {
     "grains": "seed 1100, 6.0 px/cm: centre RMS 0.23 px (target 0.15), flagged by its "
               "0.17 px scatter",
-    "defects": "seed 1411, 8.8 px/cm, strong gradient: stops, the surface found too ragged to "
-               "trust (roughness 12.5 px, 64% of the projectile's radius: a grain kind near "
-               "the backdrop's grey)",
 }
 
 
