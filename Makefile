@@ -18,8 +18,9 @@ $(STAMP): pyproject.toml constraints.txt
 	$(BIN)/python -m pip install --quiet -c constraints.txt -e '.[test,docs]'
 	touch $(STAMP)
 
+# two processes (pytest-xdist), each test file whole on one (its fixtures built once)
 test: $(STAMP)
-	$(BIN)/python -m pytest -q -m "not crosscheck" tests
+	$(BIN)/python -m pytest -q -n 2 --dist loadfile -m "not crosscheck" tests
 
 # The simulator against LAMMPS; installs LAMMPS into .lammps-venv on first use
 # (the tier skips, saying why, where it cannot).
