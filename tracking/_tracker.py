@@ -234,8 +234,7 @@ class _Tracker:
             s = find_surface(frame)
             if s.ok:
                 # leave out the projectile's columns if it is already in view
-                blob = find_blob(frame, bottom_row=int(s.y_px - max(4.0, 3 * s.roughness_px)),
-                                 polarity=self.sign)
+                blob = find_blob(frame, bottom_row=self._clear_of_bed(s), polarity=self.sign)
                 if blob is not None:
                     s2 = find_surface(frame, exclude_x=(blob.x - blob.radius - 3,
                                                         blob.x + blob.radius + 3),
@@ -294,12 +293,20 @@ class _Tracker:
             self.appearance = Appearance(frame, ref.x, ref.y, self.radius,
                                          contrast=self.contrast, gain=self._gain(frame))
 
+    def _clear_of_bed(self, s):
+        """Per column, the row above which a first detection is searched: the surface
+        line (tilted as found) less three times its roughness, at least 4 px. Before,
+        one row for every column, the line's highest: on a camera turned by 3 degrees,
+        32-65 px above the bed where the projectile was, and a slow drop released
+        within that of the bed was never found (held-out seeds 11131 and 11233)."""
+        clear = max(4.0, 3.0 * s.roughness_px)
+        return s.row_at(np.arange(self.w, dtype=np.float64)) - clear
+
     def _acquire(self, k, frame):
         s = self.surface
-        clear = max(4.0, 3.0 * s.roughness_px)
-        bottom = s.y_px - clear - abs(math.tan(math.radians(s.tilt_deg))) * 0.5 * self.w
         max_r = 1.25 * self.radius_given if self.radius_given else 0.3 * self.w
-        blob = find_blob(frame, bottom_row=int(bottom), polarity=self.sign, max_radius=max_r)
+        blob = find_blob(frame, bottom_row=self._clear_of_bed(s), polarity=self.sign,
+                         max_radius=max_r)
         if blob is None:
             if not self.history:
                 # kept to look back once the projectile is found: a disk entering through

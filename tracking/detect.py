@@ -56,7 +56,7 @@ class Blob:
     contrast: float
 
 
-def backdrop_model(region, *, degree=3, step=None):
+def backdrop_model(region, *, degree=3, step=None, valid=None):
     """A smooth model of a plain backdrop, outliers (the projectile) rejected.
 
     Parameters
@@ -67,6 +67,9 @@ def backdrop_model(region, *, degree=3, step=None):
         Degree of the polynomial surface in x and y.
     step : int, optional
         Sampling step, px (default: about 60 x 80 samples).
+    valid : ndarray of bool, shape (H, W), optional
+        The pixels that show the backdrop's part of the frame (default: all);
+        the rest (the bed below a tilted surface) is left out of the fit.
 
     Returns
     -------
@@ -80,12 +83,13 @@ def backdrop_model(region, *, degree=3, step=None):
     ys = np.arange(0, h, sy, dtype=np.float64)
     xs = np.arange(0, w, sx, dtype=np.float64)
     v = region[::sy, ::sx].astype(np.float64).ravel()
+    use = np.ones(len(v), bool) if valid is None else valid[::sy, ::sx].ravel()
     u = (xs / max(w - 1, 1)) * 2 - 1
     t = (ys / max(h - 1, 1)) * 2 - 1
     powers = [(i, j) for i in range(degree + 1) for j in range(degree + 1 - i)]
     uu, tt = np.meshgrid(u, t)
     A = np.column_stack([(uu**i * tt**j).ravel() for i, j in powers])
-    keep = np.ones(len(v), bool)
+    keep = use.copy()
     coef = np.zeros(len(powers))
     sigma = 0.0
     for _ in range(4):
@@ -97,7 +101,7 @@ def backdrop_model(region, *, degree=3, step=None):
         coef = np.linalg.solve(Ak.T @ Ak, Ak.T @ v[keep])
         res = v - A @ coef
         sigma = 1.4826 * float(np.median(np.abs(res[keep])))
-        keep = np.abs(res) < max(3.0 * sigma, 2.0)
+        keep = use & (np.abs(res) < max(3.0 * sigma, 2.0))
     uf = (np.arange(w) / max(w - 1, 1)) * 2 - 1
     tf = (np.arange(h) / max(h - 1, 1)) * 2 - 1
     model = np.zeros((h, w), np.float64)
@@ -112,8 +116,11 @@ def find_blob(frame, *, bottom_row, min_radius=5.0, polarity=0, max_radius=None)
     Parameters
     ----------
     frame : ndarray, shape (H, W), float32
-    bottom_row : int
-        Only rows ``0 .. bottom_row - 1`` are searched (the region above the bed).
+    bottom_row : float or ndarray, shape (W,)
+        Only rows above it are searched (the region above the bed), in every
+        column or column by column (the line of a tilted surface, less a
+        clearance); a region that reaches it is joined to the bed and passed
+        over.
     min_radius : float
         Smallest radius accepted, px.
     polarity : {0, -1, 1}
@@ -127,27 +134,34 @@ def find_blob(frame, *, bottom_row, min_radius=5.0, polarity=0, max_radius=None)
     Blob or None
         None when no round region is found.
     """
-    bottom_row = int(min(bottom_row, frame.shape[0]))
-    if bottom_row < 2 * min_radius:
+    h, w = frame.shape
+    limit = np.broadcast_to(np.asarray(bottom_row, dtype=np.float64), (w,))
+    limit = np.clip(np.floor(limit), 0, h).astype(np.intp)  # rows 0 .. limit - 1 searched
+    rows = int(limit.max())
+    if rows < 2 * min_radius:
         return None
-    top = cv2.GaussianBlur(frame[:bottom_row], (0, 0), 1.0)
-    model, noise = backdrop_model(top)
+    top = cv2.GaussianBlur(frame[:rows], (0, 0), 1.0)
+    above = np.arange(rows)[:, None] < limit[None, :]
+    model, noise = backdrop_model(top, valid=None if above.all() else above)
     d = top - model
     thresh = max(6.0 * noise, 8.0)
     if polarity:
-        mask = (polarity * d > thresh).astype(np.uint8)
+        mask = polarity * d > thresh
     else:
-        mask = (np.abs(d) > thresh).astype(np.uint8)
-    n, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
+        mask = np.abs(d) > thresh
+    n, labels, stats, _ = cv2.connectedComponentsWithStats((mask & above).astype(np.uint8),
+                                                           connectivity=8)
     if n <= 1:
         return None
+    # regions that reach the searched part's lower edge: joined to the bed's edge
+    cols = np.flatnonzero(limit > 0)
+    joined = set(np.unique(labels[limit[cols] - 1, cols]).tolist())
     order = np.argsort(stats[1:, cv2.CC_STAT_AREA])[::-1] + 1
-    h, w = frame.shape
     for lab in order[:4]:
         x0, y0, bw, bh, area = stats[lab, :5]
         if area < np.pi * min_radius**2:
             return None
-        if y0 + bh >= bottom_row:
+        if lab in joined:
             continue  # joined to the bed's edge: grains, not the projectile
         if x0 == 0 or x0 + bw == w:
             continue

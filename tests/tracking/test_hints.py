@@ -122,6 +122,29 @@ def test_a_rotated_camera_gives_depth_along_gravity(small, angle):
     assert g.meta["rotation"]["angle_deg"] == angle
 
 
+@pytest.mark.parametrize("angle", [3.0, -3.0])
+def test_a_slow_drop_released_near_a_tilted_bed_is_found(angle):
+    # 1.3 cm of fall (v0 0.5 m/s) at 20 px/cm: the disk starts 25 px above the bed where it
+    # hangs, on the side where a camera turned by 3 degrees puts the bed 8 px lower than on
+    # average; the search above the surface line's highest point less a clearance missed it
+    # in every frame, the search above the line column by column does not
+    v0, g = 0.5, 9.81
+    x = 170.3 if angle > 0 else 470.3
+    scene = DropScene(width_px=640, height_px=480, px_per_cm=20.0, fps=2000.0, v0_m_s=v0,
+                      t_first_s=-v0 / g, n_frames=200, surface_y_px=330.0, x_px=x,
+                      packing="disordered", rotation_deg=angle, seed=5)
+    frames, truth = render_drop(scene)
+    r = track_frames(frames, fps=scene.fps)
+    assert r.ok, r.reason
+    d = r.trajectory.data
+    ok = d["found"].to_numpy() & truth["in_view"].to_numpy() & ~truth["at_edge"].to_numpy()
+    assert ok.sum() >= 0.99 * (truth["in_view"] & ~truth["at_edge"]).sum()
+    err = np.hypot(d["x_px"].to_numpy()[ok] - truth["x_px"].to_numpy()[ok],
+                   d["y_px"].to_numpy()[ok] - truth["y_px"].to_numpy()[ok])
+    assert np.sqrt(np.mean(err**2)) < 0.15
+    assert r.meta["v0_m_s"] == pytest.approx(v0, rel=0.005)
+
+
 def test_a_projectile_leaving_the_frame_is_written_up_to_the_edge():
     """A frame 300 px tall at 8 px/cm: the projectile's bottom leaves through the frame's
     bottom edge during penetration. Where too little of the cut disk's edge has contrast
