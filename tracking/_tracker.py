@@ -295,10 +295,9 @@ class _Tracker:
 
     def _clear_of_bed(self, s):
         """Per column, the row above which a first detection is searched: the surface
-        line (tilted as found) less three times its roughness, at least 4 px. Before,
-        one row for every column, the line's highest: on a camera turned by 3 degrees,
-        32-65 px above the bed where the projectile was, and a slow drop released
-        within that of the bed was never found (held-out seeds 11131 and 11233)."""
+        line (tilted as found) less three times its roughness, at least 4 px. Column by
+        column, so that on a turned camera a slow drop hanging just above the bed's low
+        side is searched for where it is."""
         clear = max(4.0, 3.0 * s.roughness_px)
         return s.row_at(np.arange(self.w, dtype=np.float64)) - clear
 
