@@ -81,7 +81,9 @@ centre counts as resting on enough of the edge: where a mid-grey projectile is h
 of its own grey, or by grains with gaps of a third grey between, only a few directions measure
 the edge, and their errors move the centre whole (over the robustness benchmark's draws such
 frames were off by 0.18 px RMS, against 0.04 px where a third of the edge or more has
-contrast)."""
+contrast; a disk at rest for thousands of frames among grains that close in on it, under a
+tenth of its edge with contrast, was off by 0.2-0.5 px RMS, up to 0.9 px, in a long
+recording of ``benchmarks/long_video.py``)."""
 
 MAX_FAINT_SHARE = 0.1
 """Largest share of the frames after impact below :data:`MIN_EDGE_SHARE` that passes
@@ -313,7 +315,8 @@ def analyse(tracker, source, opts, fps, fps_source, name, warn):
                     f"impact ({_ranges(frames[faint])}) under {100 * MIN_EDGE_SHARE:g}% of the "
                     "projectile's edge stands out from what touches it (grains of its grey, or "
                     "a third grey in the gaps beside it): the centre there rests on a few "
-                    "directions and can be off by a few tenths of a pixel without scattering")
+                    "directions and can be off by a few tenths of a pixel (up to about one "
+                    "where under a tenth of it does) without scattering")
     if not checks["v0"]["passed"]:
         surface_said = (f"mostly the surface row's {surf_err:.2f} px (a slow drop reaches "
                         "the bed slowly, so the row's error moves the impact, and v0, the "

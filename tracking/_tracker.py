@@ -41,6 +41,7 @@ _FOUND = ("ok", "edge", "low_contrast")
 _CLEAN_CONTRAST = 0.9
 _MEASURED_Y = 0.15  # share of a whole edge's hold on the row that places a cut disk
 _MEASURED_X = 0.05  # and on the column, below which the column is the path's
+_MIN_HOLD_Y = 0.01  # and on the row, below which a frame is not placed
 # measured columns a line is fitted through, for a column not measured: few, because in the
 # bed the grains push the projectile aside along a curve, and a longer line reaches back
 # toward the free fall
@@ -50,6 +51,10 @@ _LOOK_BACK = 4  # frames before the first detection kept, to place the projectil
 # _NEIGHBOURS frames), each weighted by its hold, where they hold it at least _HOLD_SUM
 _HOLD_X, _NEIGHBOURS, _HOLD_SUM = 0.3, 7, 1.5
 _FIT_TOL = 0.05  # px: the hold-weighted RMS of the neighbours about their parabola, at most
+# in the bed the prediction is the parabola fitted to the found frames there of the last
+# _BED_FIT_S seconds (at most _BED_FIT frames, where that is 4 or more), carried on past the
+# last of them for at most _COAST frames
+_BED_FIT_S, _BED_FIT, _COAST = 0.002, 8, 3
 
 
 def check_hints(opts: TrackOptions, shape):
@@ -80,8 +85,11 @@ def check_hints(opts: TrackOptions, shape):
 class _Tracker:
     """Per-frame state of the tracking pass."""
 
-    def __init__(self, opts: TrackOptions, shape):
+    def __init__(self, opts: TrackOptions, shape, fps):
         self.opts = opts
+        # frames of the bed's prediction fit: a few milliseconds, well inside the tens of
+        # milliseconds over which the grains slow the projectile
+        self.bed_fit = min(_BED_FIT, int(fps * _BED_FIT_S))
         x0, y0, x1, y1 = check_hints(opts, shape)
         self.ox, self.oy = x0, y0
         self.h, self.w = y1 - y0, x1 - x0
@@ -124,13 +132,41 @@ class _Tracker:
         return float(np.median(s / self._ref[self._ref_ok]))
 
     def _predict(self, k):
-        """Predicted centre at frame k, and the speed, px/frame."""
+        """Predicted centre at frame k, and the speed, px/frame.
+
+        In the free fall, and in the bed's first frames, the parabola through the last
+        three found frames (exact for a free fall, quick to follow the impact's change of
+        acceleration). In the bed, at 2000 frames/s or more, the parabola fitted by least
+        squares to the last frames found there, as many as span 2 ms (4 to 8): there the
+        centre scatters by up to a few tenths of a pixel, and the three-frame parabola,
+        extrapolated, takes that scatter about four times over (a disk at rest hugged by
+        grains was predicted 3 px away, refined where only the prediction held it, and
+        lost); a longer fit lags behind the grains' changing drag where a frame is long
+        (at 500 frames/s 8 frames span 16 ms of a penetration that lasts tens). Past the last
+        found frame the motion is carried on for at most ``_COAST`` frames in the bed
+        (the grains slow it; a disk lost there is searched for where it was lost, not
+        where its last speed would take it), linearly elsewhere.
+        """
         kl, xl, yl = self.history[-1]
+        dt = k - kl
+        R = self.radius
+        s = self.surface
+        n = self.bed_fit
+        bed = [h for h in self.history[-n:] if kl - h[0] <= 2 * n and h[2] + R > s.row_at(h[1])]
+        if n >= 4 and len(bed) == n:
+            t, x, y = np.array(bed, dtype=np.float64).T
+            t -= kl
+            dt = min(dt, _COAST)
+            cx, cy = np.polyfit(t, x, 2), np.polyfit(t, y, 2)
+            px, py = np.polyval(cx, dt), np.polyval(cy, dt)
+            vx, vy = np.polyval(np.polyder(cx), dt), np.polyval(np.polyder(cy), dt)
+            return float(px), float(py), math.hypot(vx, vy)
+        if yl + R > s.row_at(xl):
+            dt = min(dt, _COAST)
         if len(self.history) >= 3:
             (k0, x0, y0), (k1, x1, y1) = self.history[-3], self.history[-2]
-            if kl - k0 <= 4 and k - kl <= 3:
+            if kl - k0 <= 4 and dt <= 3:
                 # constant acceleration through the last three found frames
-                dt = k - kl
                 (px, vx), (py, vy) = (_parabola(k0 - kl, k1 - kl, a, b, c, dt)
                                       for a, b, c in ((x0, x1, xl), (y0, y1, yl)))
                 return px, py, math.hypot(vx, vy)
@@ -140,7 +176,6 @@ class _Tracker:
             vx, vy = (xl - x1) / dk, (yl - y1) / dk
         else:
             vx = vy = 0.0
-        dt = k - kl
         return xl + vx * dt, yl + vy * dt, math.hypot(vx, vy)
 
     def _record(self, k, flag, x=np.nan, y=np.nan, score=np.nan, contrast=np.nan,
@@ -432,7 +467,10 @@ class _Tracker:
             # the disk reaches the frame's edge: the prediction is the coarse position
             cx, cy, score = px, py, np.nan
         ref = self._refine(frame, cx, cy, blur=0.5 * speed)
-        if not self._radius_ok(ref) or math.hypot(ref.x - cx, ref.y - cy) > 3.0:
+        if (not self._radius_ok(ref) or math.hypot(ref.x - cx, ref.y - cy) > 3.0
+                or ref.measured_y < _MIN_HOLD_Y):
+            # (a row held by under 1% of a whole edge is where the refinement started: the
+            # prediction's, not a depth measured)
             return self._missed(k, px, py, score)
         if not np.isfinite(score):
             # placed without a match: it must still look like the projectile where in view
@@ -487,9 +525,10 @@ def _edge_contrast(frame, x, y, radius):
     return float(np.median(np.abs(frame[yi, xi] - frame[yo, xo])))
 
 
-def run_pass(source: FrameSource, opts: TrackOptions, *, progress=False, desc=None):
-    """Track every frame of ``source`` in order; returns the tracker with its rows."""
-    tracker = _Tracker(opts, source.shape)
+def run_pass(source: FrameSource, opts: TrackOptions, fps, *, progress=False, desc=None):
+    """Track every frame of ``source``, recorded at ``fps`` frames/s, in order; returns the
+    tracker with its rows."""
+    tracker = _Tracker(opts, source.shape, fps)
     x0, y0 = tracker.ox, tracker.oy
     x1, y1 = x0 + tracker.w, y0 + tracker.h
     bar = tqdm(total=source.n_frames_declared, desc=desc or source.path.name, unit="frame",

@@ -64,7 +64,7 @@ def _track(source, opts, *, name, progress, emit):
     collected = []
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", TrackingWarning)
-        tracker = run_pass(source, opts, progress=progress, desc=name)
+        tracker = run_pass(source, opts, fps, progress=progress, desc=name)
     collected += [str(w.message) for w in caught if issubclass(w.category, TrackingWarning)]
     pos, meta, traj, reason = analyse(tracker, source, opts, fps, fps_source, name, collected)
     meta["warnings"] = list(collected)

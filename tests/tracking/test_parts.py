@@ -410,3 +410,58 @@ def test_a_frame_found_after_a_gap_farther_than_the_motion_allows_is_a_jump():
     bad = _jumps(frames, x2, y, use2, k0, **kw)
     assert list(np.flatnonzero(bad)) == [68, 69]
     assert not _jumps(frames, x, y, use2, k0, **kw).any()
+
+
+def _tracker_over_a_bed(surface_y=330.0, radius=26.75):
+    from tracking import TrackOptions
+    from tracking._tracker import _Tracker
+    from tracking.calibrate import given_surface
+
+    tr = _Tracker(TrackOptions(), (480, 640), 5000.0)
+    tr.surface = given_surface(np.full((480, 640), 200.0, np.float32), surface_y)
+    tr.radius = radius
+    return tr
+
+
+def test_prediction_in_the_bed_does_not_amplify_the_centre_scatter():
+    """A disk at rest 90 px deep whose centre scatters by 0.3 px from frame to frame (a
+    disk hugged by grains, few directions of its edge measured): the next frame is
+    predicted within 1.4 times the scatter (the parabola fitted to the last 8 frames),
+    not 4.4 times (the one through the last three, which put such a disk 3 px away)."""
+    rng = np.random.default_rng(5)
+    err = []
+    for _ in range(400):
+        tr = _tracker_over_a_bed()
+        x, y = 300.0 + rng.normal(0, 0.3, 20), 420.0 + rng.normal(0, 0.3, 20)
+        tr.history = [(k, x[k], y[k]) for k in range(20)]
+        px, py, _ = tr._predict(20)
+        err += [px - 300.0, py - 420.0]
+    rms = float(np.sqrt(np.mean(np.square(err))))
+    assert 0.3 < rms < 0.55, rms
+
+
+def test_prediction_follows_a_free_fall_and_a_deceleration_exactly():
+    """Noiseless: a free fall (3 px/frame, g) above the bed, and a disk slowing at a
+    constant rate in it, are predicted exactly one and three frames on."""
+    tr = _tracker_over_a_bed()
+    def fall(k):
+        return 300.0 + 0.1 * k, 200.0 + 3.0 * k + 0.02 * k * k
+
+    tr.history = [(k, *fall(k)) for k in range(10)]
+    for k in (10, 12):
+        assert tr._predict(k)[:2] == pytest.approx(fall(k))
+    tr.history = [(k, 300.0, 380.0 + 1.5 * k - 0.01 * k * k) for k in range(30)]
+    assert tr._predict(31)[:2] == pytest.approx((300.0, 380.0 + 1.5 * 31 - 0.01 * 31**2))
+
+
+def test_a_disk_lost_in_the_bed_is_searched_for_where_it_was_lost():
+    """Lost at 0.6 px/frame 100 px deep, it is searched for within three frames' motion of
+    where it was last found, however long it stays lost (its last speed carried on
+    500 frames would put it 300 px on, out of the frame, and the rest of the recording
+    would read as out of view)."""
+    tr = _tracker_over_a_bed()
+    tr.history = [(k, 300.0, 400.0 + 0.6 * k) for k in range(30)]
+    yl = tr.history[-1][2]
+    for k in (31, 40, 529):
+        px, py, _ = tr._predict(k)
+        assert px == pytest.approx(300.0) and 0.0 < py - yl <= 3 * 0.6 + 1e-9
