@@ -155,11 +155,12 @@ class _Tracker:
         bed = [h for h in self.history[-n:] if kl - h[0] <= 2 * n and h[2] + R > s.row_at(h[1])]
         if n >= 4 and len(bed) == n:
             t, x, y = np.array(bed, dtype=np.float64).T
-            t -= kl
+            a = np.vander(t - kl, 3)
+            # both parabolas at once, by the normal equations (np.polyfit costs 7 times as
+            # much, a tenth of a frame's time)
+            c = np.linalg.solve(a.T @ a, a.T @ np.column_stack((x, y)))
             dt = min(dt, _COAST)
-            cx, cy = np.polyfit(t, x, 2), np.polyfit(t, y, 2)
-            px, py = np.polyval(cx, dt), np.polyval(cy, dt)
-            vx, vy = np.polyval(np.polyder(cx), dt), np.polyval(np.polyder(cy), dt)
+            (px, py), (vx, vy) = c[0] * dt * dt + c[1] * dt + c[2], 2.0 * c[0] * dt + c[1]
             return float(px), float(py), math.hypot(vx, vy)
         if yl + R > s.row_at(xl):
             dt = min(dt, _COAST)
