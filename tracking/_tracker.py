@@ -152,7 +152,8 @@ class _Tracker:
         R = self.radius
         s = self.surface
         n = self.bed_fit
-        bed = [h for h in self.history[-n:] if kl - h[0] <= 2 * n and h[2] + R > s.row_at(h[1])]
+        bed = [h for h in self.history[-n:] if kl - h[0] <= 2 * n and h[2] + R > s.row_at(h[1])
+               ] if n >= 4 else []
         if n >= 4 and len(bed) == n:
             t, x, y = np.array(bed, dtype=np.float64).T
             a = np.vander(t - kl, 3)
