@@ -41,7 +41,7 @@ _FOUND = ("ok", "edge", "low_contrast")
 _CLEAN_CONTRAST = 0.9
 _MEASURED_Y = 0.15  # share of a whole edge's hold on the row that places a cut disk
 _MEASURED_X = 0.05  # and on the column, below which the column is the path's
-_MIN_HOLD_Y = 0.01  # and on the row, below which a frame is not placed
+_MIN_HOLD_Y = 0.01  # and on the row, below which a frame placed without a match is not
 # measured columns a line is fitted through, for a column not measured: few, because in the
 # bed the grains push the projectile aside along a curve, and a longer line reaches back
 # toward the free fall
@@ -469,10 +469,12 @@ class _Tracker:
             # the disk reaches the frame's edge: the prediction is the coarse position
             cx, cy, score = px, py, np.nan
         ref = self._refine(frame, cx, cy, blur=0.5 * speed)
-        if (not self._radius_ok(ref) or math.hypot(ref.x - cx, ref.y - cy) > 3.0
-                or ref.measured_y < _MIN_HOLD_Y):
-            # (a row held by under 1% of a whole edge is where the refinement started: the
-            # prediction's, not a depth measured)
+        if not self._radius_ok(ref) or math.hypot(ref.x - cx, ref.y - cy) > 3.0:
+            return self._missed(k, px, py, score)
+        if not np.isfinite(score) and ref.measured_y < _MIN_HOLD_Y:
+            # started from the prediction, and its row held by under 1% of a whole edge: the
+            # row is the prediction's, not a depth measured (started from the template's
+            # match, it is the match's, which can hold it to a few hundredths of a pixel)
             return self._missed(k, px, py, score)
         if not np.isfinite(score):
             # placed without a match: it must still look like the projectile where in view
