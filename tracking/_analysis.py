@@ -67,7 +67,13 @@ MAX_SCATTER = 0.08
 """Largest frame-to-frame scatter of the centre after impact, px, that passes unflagged."""
 
 MAX_V0_ERR = 0.005
-"""Largest relative standard error of v0 that passes unflagged (the accuracy target of v0)."""
+"""Largest relative error of v0 that passes unflagged (the accuracy target of v0), at
+:data:`V0_K` standard errors."""
+
+V0_K = 2.0
+"""Standard errors of v0 the target must hold at to pass unflagged: a 95% interval (at one, a
+v0 quoted 1.2275 +- 0.0040 m/s, 0.32%, passed, and was 0.69% off: held-out seed 13077, its
+surface row 1.4 px off against the 0.67 px quoted)."""
 
 MAX_AREA_SHIFT = 0.075
 """Largest change of the disk's area radius after impact from the free fall's, px, that passes
@@ -286,9 +292,9 @@ def analyse(tracker, source, opts, fps, fps_source, name, warn):
                             "limit": f"at most {100 * MAX_FAINT_SHARE:g}% of the frames after "
                                      f"impact with under {100 * MIN_EDGE_SHARE:g}% of the "
                                      "edge measured"}
-    checks["v0"] = {"passed": not v0_err > MAX_V0_ERR * v0, "value_rel": v0_err / v0,
+    checks["v0"] = {"passed": not V0_K * v0_err > MAX_V0_ERR * v0, "value_rel": v0_err / v0,
                     "surface_share_rel": v0_surface_err / v0,
-                    "limit": f"standard error of v0 below {100 * MAX_V0_ERR:g}% of it"}
+                    "limit": f"{V0_K:g} standard errors of v0 below {100 * MAX_V0_ERR:g}% of it"}
     checks["surface"] = {"passed": not surf_sampling > MAX_SURFACE_SAMPLING,
                          "value_px": surf_sampling,
                          "limit": f"statistical error of the surface row below "
@@ -324,7 +330,8 @@ def analyse(tracker, source, opts, fps, fps_source, name, warn):
                         if v0_surface_err > 0.5 * v0_err else
                         "mostly the free fall's fit: film more of the fall")
         warn.append(f"{name}: v0 = {v0:.4f} +- {v0_err:.4f} m/s, an uncertainty of "
-                    f"{100 * v0_err / v0:.2f}%, above {100 * MAX_V0_ERR:g}%: {surface_said}")
+                    f"{100 * v0_err / v0:.2f}%: its 95% interval (+-{100 * V0_K * v0_err / v0:.2f}"
+                    f"%) reaches beyond {100 * MAX_V0_ERR:g}%: {surface_said}")
     if not checks["surface"]["passed"]:
         n_ind = surf.n_columns / max(surf.correlation_columns, 1.0)
         warn.append(
