@@ -157,33 +157,64 @@ def find_blob(frame, *, bottom_row, min_radius=5.0, polarity=0, max_radius=None)
     cols = np.flatnonzero(limit > 0)
     joined = set(np.unique(labels[limit[cols] - 1, cols]).tolist())
     order = np.argsort(stats[1:, cv2.CC_STAT_AREA])[::-1] + 1
+    free = [lab for lab in order[:8] if lab not in joined]
     for lab in order[:4]:
-        x0, y0, bw, bh, area = stats[lab, :5]
-        if area < np.pi * min_radius**2:
+        if stats[lab, cv2.CC_STAT_AREA] < np.pi * min_radius**2:
             return None
         if lab in joined:
             continue  # joined to the bed's edge: grains, not the projectile
-        if x0 == 0 or x0 + bw == w:
-            continue
-        r = bw / 2.0
-        if max_radius is not None and r > max_radius:
-            continue
-        if y0 == 0:
-            # cut by the top edge: the centre must be inside the frame
-            if bh < r:
-                continue
-            yc = y0 + bh - r
-            ratio = area / max(_disk_area_below(r, yc + 0.5), 1.0)
-        else:
-            yc = y0 + bh / 2.0
-            ratio = area / (np.pi * r * r)
-        if not 0.7 < ratio < 1.35:
-            continue
-        sel = labels[y0:y0 + bh, x0:x0 + bw] == lab
-        contrast = float(np.mean(d[y0:y0 + bh, x0:x0 + bw][sel]))
-        return Blob(x=x0 + bw / 2.0 - 0.5, y=float(yc - 0.5), radius=float(r),
-                    polarity=1 if contrast > 0 else -1, contrast=abs(contrast))
+        # a disk cut in two by a stripe of the backdrop's grey (a line painted across it to
+        # see it turn): its parts lie side by side, and together they are round; a part
+        # alone can pass for a smaller disk, and a disk with a speck beside it for a larger
+        # one: of the two readings, the rounder
+        parts = [lab] + [o for o in free if o != lab and _overlap(stats[lab], stats[o])]
+        found = [_round(stats, parts, labels, d, w, max_radius)] if len(parts) > 1 else []
+        found = [f for f in [*found, _round(stats, [lab], labels, d, w, max_radius)] if f]
+        if found:
+            return min(found, key=lambda f: abs(np.log(f[1])))[0]
     return None
+
+
+def _overlap(a, b):
+    """Whether two components' bounding boxes (x0, y0, w, h) overlap, or come within a
+    sixth of the first one's size of each other (a stripe's width, about a sixteenth of
+    the disk's diameter, and the blur's)."""
+    m = max(2.0, max(a[2], a[3]) / 6.0)
+    return (a[0] - m < b[0] + b[2] and b[0] < a[0] + a[2] + m
+            and a[1] - m < b[1] + b[3] and b[1] < a[1] + a[3] + m)
+
+
+def _round(stats, labs, labels, d, w, max_radius):
+    """The Blob the components ``labs`` make together and their area over the disk's, if
+    they are one round region; else None."""
+    x0 = int(min(stats[i, 0] for i in labs))
+    y0 = int(min(stats[i, 1] for i in labs))
+    x1 = int(max(stats[i, 0] + stats[i, 2] for i in labs))
+    y1 = int(max(stats[i, 1] + stats[i, 3] for i in labs))
+    bw, bh = x1 - x0, y1 - y0
+    area = float(sum(stats[i, 4] for i in labs))
+    if x0 == 0 or x1 == w:
+        return None
+    r = bw / 2.0
+    if max_radius is not None and r > max_radius:
+        return None
+    if y0 == 0:
+        # cut by the top edge: the centre must be inside the frame
+        if bh < r:
+            return None
+        yc = y0 + bh - r
+        ratio = area / max(_disk_area_below(r, yc + 0.5), 1.0)
+    else:
+        yc = y0 + bh / 2.0
+        ratio = area / (np.pi * r * r)
+    if not 0.7 < ratio < 1.35:
+        return None
+    win, dw = labels[y0:y1, x0:x1], d[y0:y1, x0:x1]
+    if len(labs) > 1 and len({np.sign(np.mean(dw[win == i])) for i in labs}) > 1:
+        return None  # one part darker than the backdrop, another lighter: not one disk
+    contrast = float(np.mean(dw[np.isin(win, labs)]))
+    return Blob(x=x0 + bw / 2.0 - 0.5, y=float(yc - 0.5), radius=float(r),
+                polarity=1 if contrast > 0 else -1, contrast=abs(contrast)), ratio
 
 
 def radius_at(frame, x, y, *, r_max):

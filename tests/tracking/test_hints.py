@@ -122,6 +122,21 @@ def test_a_rotated_camera_gives_depth_along_gravity(small, angle):
     assert g.meta["rotation"]["angle_deg"] == angle
 
 
+def _tracked_to_targets(scene):
+    """Track a render of ``scene``: a trajectory, 99% of the frames with the disk whole in
+    view located, the centre within 0.15 px RMS there."""
+    frames, truth = render_drop(scene)
+    r = track_frames(frames, fps=scene.fps)
+    assert r.ok, r.reason
+    d = r.trajectory.data
+    ok = d["found"].to_numpy() & truth["in_view"].to_numpy() & ~truth["at_edge"].to_numpy()
+    assert ok.sum() >= 0.99 * (truth["in_view"] & ~truth["at_edge"]).sum()
+    err = np.hypot(d["x_px"].to_numpy()[ok] - truth["x_px"].to_numpy()[ok],
+                   d["y_px"].to_numpy()[ok] - truth["y_px"].to_numpy()[ok])
+    assert np.sqrt(np.mean(err**2)) < 0.15
+    return r
+
+
 @pytest.mark.parametrize("angle", [3.0, -3.0])
 def test_a_slow_drop_released_near_a_tilted_bed_is_found(angle):
     # 1.3 cm of fall (v0 0.5 m/s) at 20 px/cm: the disk starts 25 px above the bed where it
@@ -133,15 +148,7 @@ def test_a_slow_drop_released_near_a_tilted_bed_is_found(angle):
     scene = DropScene(width_px=640, height_px=480, px_per_cm=20.0, fps=2000.0, v0_m_s=v0,
                       t_first_s=-v0 / g, n_frames=200, surface_y_px=330.0, x_px=x,
                       packing="disordered", rotation_deg=angle, seed=5)
-    frames, truth = render_drop(scene)
-    r = track_frames(frames, fps=scene.fps)
-    assert r.ok, r.reason
-    d = r.trajectory.data
-    ok = d["found"].to_numpy() & truth["in_view"].to_numpy() & ~truth["at_edge"].to_numpy()
-    assert ok.sum() >= 0.99 * (truth["in_view"] & ~truth["at_edge"]).sum()
-    err = np.hypot(d["x_px"].to_numpy()[ok] - truth["x_px"].to_numpy()[ok],
-                   d["y_px"].to_numpy()[ok] - truth["y_px"].to_numpy()[ok])
-    assert np.sqrt(np.mean(err**2)) < 0.15
+    r = _tracked_to_targets(scene)
     assert r.meta["v0_m_s"] == pytest.approx(v0, rel=0.005)
 
 
@@ -193,3 +200,21 @@ def test_a_projectile_entering_through_the_top_is_placed_from_when_it_is_half_in
     early = found & (truth["y_px"].to_numpy() < 0)
     assert early.sum() >= 3 and err[early].max() < 0.02
     assert set(d["flag"][early]) == {"edge"}
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_a_disk_with_a_stripe_of_the_backdrops_grey_is_found(seed):
+    # a line painted across the projectile to see it turn, in the backdrop's grey: against
+    # the backdrop it cuts the disk in two (seed 1 on a slant, 2 across), neither half
+    # round, or a half passing for a smaller disk; held-out seed 13014 (the stripe 2.6
+    # levels from the backdrop) was never found, and a 5 px speck was followed instead.
+    # The code before fails all five of seeds 1-5 (never found, or "never seen whole")
+    b, g1, g2, p = 148.6, 112.7, 45.7, 101.6
+    v0 = 0.8
+    scene = DropScene(width_px=640, height_px=480, px_per_cm=21.0, fps=2000.0, v0_m_s=v0,
+                      t_first_s=-0.04, n_frames=160, surface_y_px=300.0, x_px=320.3,
+                      levels=(b, g1, g2, p), marker="stripe", marker_level=b,
+                      spin_rad_s=2.0, packing="disordered", seed=seed)
+    r = _tracked_to_targets(scene)
+    assert r.meta["m_per_px"] == pytest.approx(0.01 / scene.px_per_cm, rel=0.003)
+    assert r.meta["v0_m_s"] == pytest.approx(v0, rel=0.005)
