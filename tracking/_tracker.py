@@ -17,6 +17,7 @@ returns are in the frame's.
 
 from __future__ import annotations
 
+import functools
 import math
 import sys
 from dataclasses import replace
@@ -152,17 +153,12 @@ class _Tracker:
         R = self.radius
         s = self.surface
         n = self.bed_fit
-        bed = [h for h in self.history[-n:] if kl - h[0] <= 2 * n and h[2] + R > s.row_at(h[1])
-               ] if n >= 4 else []
-        if n >= 4 and len(bed) == n:
-            t, x, y = np.array(bed, dtype=np.float64).T
-            a = np.vander(t - kl, 3)
-            # both parabolas at once, by the normal equations (np.polyfit costs 7 times as
-            # much, a tenth of a frame's time)
-            c = np.linalg.solve(a.T @ a, a.T @ np.column_stack((x, y)))
-            dt = min(dt, _COAST)
-            (px, py), (vx, vy) = c[0] * dt * dt + c[1] * dt + c[2], 2.0 * c[0] * dt + c[1]
-            return float(px), float(py), math.hypot(vx, vy)
+        if n >= 4 and len(self.history) >= n and kl - self.history[-n][0] <= 2 * n:
+            t, x, y = np.array(self.history[-n:], dtype=np.float64).T
+            if np.all(y + R > s.row_at(x)):
+                # the least-squares parabolas' value and slope, as weights on the positions
+                wp, wv = _fit_weights(tuple((t - kl).astype(int)), min(dt, _COAST))
+                return float(wp @ x), float(wp @ y), math.hypot(wv @ x, wv @ y)
         if yl + R > s.row_at(xl):
             dt = min(dt, _COAST)
         if len(self.history) >= 3:
@@ -507,6 +503,15 @@ def _cut_unplaced(ref):
     in view holds its row, its depth, it is placed, its column following the path where
     that part hardly holds it)."""
     return ref.in_frame_frac < 0.4 or (ref.contrast_frac < 0.25 and ref.measured_y < _MEASURED_Y)
+
+
+@functools.lru_cache(maxsize=256)
+def _fit_weights(offsets, dt):
+    """Weights on positions at frame ``offsets`` that give the least-squares parabola's
+    value and slope ``dt`` frames after the last (one set per spacing of found frames)."""
+    a = np.vander(np.array(offsets, dtype=np.float64), 3)
+    pinv = np.linalg.solve(a.T @ a, a.T)
+    return (np.array([dt * dt, dt, 1.0]) @ pinv, np.array([2.0 * dt, 1.0, 0.0]) @ pinv)
 
 
 def _parabola(t0, t1, f0, f1, f2, t):
