@@ -87,6 +87,10 @@ def run_one(name, n_frames, where):
           f"disk whole in view; centre RMS {float(np.sqrt(np.mean(err**2))):.3f} px; v0 "
           f"{100 * (meta['v0_m_s'] / scene.v0_m_s - 1):+.2f}%; impact "
           f"{meta['impact_frame'] - truth.attrs['impact_frame']:+.2f} frames; flags {flags}")
+    by_flag = ", ".join(f"{f} {float(np.sqrt(np.mean(err[m['flag'][found] == f] ** 2))):.3f}"
+                        for f in sorted(set(m["flag"][found])))
+    print(f"{name}: centre RMS by flag, px: {by_flag}; frames not located with the disk in "
+          f"view: {int((in_view & ~found).sum())}")
     for w in meta.get("warnings", []):
         print(f"{name}: warning: {w[:200]}")
 
