@@ -149,18 +149,17 @@ class _Tracker:
         where its last speed would take it), linearly elsewhere.
         """
         kl, xl, yl = self.history[-1]
-        dt = k - kl
         R = self.radius
         s = self.surface
+        in_bed = yl + R > s.row_at(xl)
+        dt = min(k - kl, _COAST) if in_bed else k - kl
         n = self.bed_fit
-        if n >= 4 and len(self.history) >= n and kl - self.history[-n][0] <= 2 * n:
+        if in_bed and n >= 4 and len(self.history) >= n and kl - self.history[-n][0] <= 2 * n:
             t, x, y = np.array(self.history[-n:], dtype=np.float64).T
             if np.all(y + R > s.row_at(x)):
                 # the least-squares parabolas' value and slope, as weights on the positions
-                wp, wv = _fit_weights(tuple((t - kl).astype(int)), min(dt, _COAST))
+                wp, wv = _fit_weights(tuple((t - kl).astype(int)), dt)
                 return float(wp @ x), float(wp @ y), math.hypot(wv @ x, wv @ y)
-        if yl + R > s.row_at(xl):
-            dt = min(dt, _COAST)
         if len(self.history) >= 3:
             (k0, x0, y0), (k1, x1, y1) = self.history[-3], self.history[-2]
             if kl - k0 <= 4 and dt <= 3:
