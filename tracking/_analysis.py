@@ -128,6 +128,10 @@ def analyse(tracker, source, opts, fps, fps_source, name, warn):
         "surface_found": surf.describe(),
         "roi": list(opts.roi) if opts.roi else None,
         "polarity": {-1: "dark", 1: "bright", 0: "unknown"}[tracker.seen_sign],
+        # the share of the frame interval the shutter is open, from the free fall's motion
+        # blur (None where no frame of it moved fast enough to measure; a whole frame used)
+        "exposure_share": tracker.exposure if tracker.blur_seen else None,
+        "exposure_frames": len(tracker.blur_seen),
         "options": asdict(opts),
         "pixel_convention": "centre of pixel (row i, column j) at x = j, y = i",
     }

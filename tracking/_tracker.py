@@ -31,7 +31,7 @@ from tracking.calibrate import find_surface, given_surface
 from tracking.detect import Appearance, find_blob, radius_at
 from tracking.frames import FrameSource
 from tracking.options import TrackOptions
-from tracking.refine import refine_disk
+from tracking.refine import band_blur, edge_blur, refine_disk
 
 _SETTLE = 5  # clean frames after which the measured radius is trusted
 _FOUND = ("ok", "edge", "low_contrast")
@@ -42,6 +42,9 @@ _FOUND = ("ok", "edge", "low_contrast")
 _CLEAN_CONTRAST = 0.9
 _MEASURED_Y = 0.15  # share of a whole edge's hold on the row that places a cut disk
 _MEASURED_X = 0.05  # and on the column, below which the column is the path's
+# the same for a disk the frame's edge cuts: its columns held by 5-9% of an edge, among grains
+# of its grey, came out 0.6-1.2 px off where the whole disk's were within 0.05 px
+_MEASURED_X_CUT = 0.1
 _MIN_HOLD_Y = 0.01  # and on the row, below which a frame placed without a match is not
 # measured columns a line is fitted through, for a column not measured: few, because in the
 # bed the grains push the projectile aside along a curve, and a longer line reaches back
@@ -56,6 +59,9 @@ _FIT_TOL = 0.05  # px: the hold-weighted RMS of the neighbours about their parab
 # _BED_FIT_S seconds (at most _BED_FIT frames, where that is 4 or more), carried on past the
 # last of them for at most _COAST frames
 _BED_FIT_S, _BED_FIT, _COAST = 0.002, 8, 3
+# the share of a frame's interval the shutter is open is measured from the motion blur of
+# the last _BLUR_FRAMES clean frames of the free fall moving at least _BLUR_SPEED px a frame
+_BLUR_FRAMES, _BLUR_SPEED = 12, 0.5
 
 
 def check_hints(opts: TrackOptions, shape):
@@ -114,6 +120,10 @@ class _Tracker:
         self.hold_x = {}  # frame -> share of a whole edge's hold on its column
         self.column_fitted = []  # frames whose column is fitted with its neighbours'
         self.clean_radii = []
+        # share of the frame interval the shutter is open (a whole frame until the free
+        # fall measures it): the blur is exposure * speed (self._blur)
+        self.exposure = 1.0
+        self.blur_seen = []  # (speed px/frame, blur length squared px^2) of clean frames
         self.misses = 0
         self.rows = []
         self.pending = []
@@ -185,6 +195,15 @@ class _Tracker:
         return refine_disk(frame, x, y, self.radius, blur=blur, min_contrast=self.min_contrast,
                            known_radius=len(self.clean_radii) >= 3, noise=self.surface.noise)
 
+    def _blur(self, speed):
+        """How far the edge band is widened each way for a disk moving ``speed`` px a frame.
+
+        The blur's length is ``exposure * speed`` (:func:`tracking.refine.band_blur`). A
+        band wider than the edge takes in more of what surrounds the disk: among grains,
+        more levels that are not the edge's two.
+        """
+        return band_blur(self.exposure * speed)
+
     def _radius_ok(self, ref):
         return ref is not None and 0.75 * self.radius < ref.radius < 1.25 * self.radius
 
@@ -197,7 +216,7 @@ class _Tracker:
                 return self._record(k, "out_of_view" if ref.in_frame_frac < 0.4
                                     else "edge_lost", score=score)
             flag = "edge"
-            if ref.measured_x < _MEASURED_X:
+            if ref.measured_x < _MEASURED_X_CUT:
                 # the part in view holds the row but hardly the column: the column is the
                 # path's, carried on from the frames that measured it
                 ref = replace(ref, x=self._path_column(ref.x, ref.y))
@@ -207,7 +226,7 @@ class _Tracker:
         self._record(k, flag, ref.x, ref.y, score, ref.contrast_frac, ref.radius)
         self.hold_x[k] = ref.measured_x
         self.history.append((k, ref.x, ref.y))
-        if ref.measured_x >= _MEASURED_X:
+        if ref.measured_x >= (_MEASURED_X if flag != "edge" else _MEASURED_X_CUT):
             self.columns.append((ref.y, ref.x))
         self.misses = 0
         settled = self.radius_given is not None or len(self.clean_radii) >= _SETTLE
@@ -216,6 +235,7 @@ class _Tracker:
             self.pending.append((len(self.rows) - 1, frame.copy(), ref.x, ref.y, score))
         clear = ref.y + R < self.surface.row_at(ref.x) - max(2.0, 2 * self.surface.roughness_px)
         if flag == "ok" and ref.contrast_frac > _CLEAN_CONTRAST and clear:
+            self._measure_blur(k, frame, ref)
             self.clean_radii.append(ref.radius)
             if len(self.clean_radii) >= 3:
                 # the radius the refinement holds the edge to: the image's own, also where
@@ -233,6 +253,33 @@ class _Tracker:
             # also in a disk the frame's edge cuts (its part in view): leaving the view
             # through a vignetted corner it darkens by more than the match allows
             self.appearance.learn(frame, ref.x, ref.y, gain=gain)
+
+    def _measure_blur(self, k, frame, ref):
+        """Measure the motion blur of a clean frame of the free fall: the exposure.
+
+        The blur's length along the velocity (:func:`tracking.refine.edge_blur`), over the
+        speed, is the share of the frame interval the shutter is open; fitted by least
+        squares, as ``L^2 = e^2 v^2``, to the last ``_BLUR_FRAMES`` frames (weighted by
+        their speed: a slow frame's blur is too short to measure, and matters little).
+        """
+        if len(self.clean_radii) < 3 or len(self.history) < 2:
+            return
+        kp, xp, yp = self.history[-2]
+        if not 0 < k - kp <= 2:
+            return
+        vx, vy = (ref.x - xp) / (k - kp), (ref.y - yp) / (k - kp)
+        speed = math.hypot(vx, vy)
+        s = self.surface
+        if (speed < _BLUR_SPEED or ref.y + self.radius + 5.0 + 0.5 * speed
+                >= s.row_at(ref.x) - max(2.0, 2.0 * s.roughness_px)):
+            return
+        l2 = edge_blur(frame, ref.x, ref.y, self.radius, vx, vy)
+        if l2 is None:
+            return
+        self.blur_seen = self.blur_seen[-(_BLUR_FRAMES - 1):] + [(speed, l2)]
+        v, l2 = np.array(self.blur_seen).T
+        e2 = float(np.sum(l2 * v * v) / np.sum(v**4))
+        self.exposure = float(np.clip(math.sqrt(max(e2, 0.0)), 0.0, 1.0))
 
     def _path_column(self, x, y):
         """The projectile's column at row y on the line through the last measured columns
@@ -380,7 +427,7 @@ class _Tracker:
             dt = k - k2
             (px, vx), (py, vy) = (_parabola(k0 - k2, k1 - k2, a, b, c, dt)
                                   for a, b, c in ((x0, x1, x2), (y0, y1, y2)))
-            ref = self._refine(frame, px, py, blur=0.5 * math.hypot(vx, vy))
+            ref = self._refine(frame, px, py, blur=self._blur(math.hypot(vx, vy)))
             if (not self._radius_ok(ref) or math.hypot(ref.x - px, ref.y - py) > 3.0
                     or (ref.in_frame_frac < 0.999 and _cut_unplaced(ref))):
                 break
@@ -388,7 +435,7 @@ class _Tracker:
             if not score >= self.opts.min_score:
                 break
             flag = "edge" if ref.in_frame_frac < 0.999 else "ok"
-            if ref.measured_x < _MEASURED_X:
+            if ref.measured_x < (_MEASURED_X if flag == "ok" else _MEASURED_X_CUT):
                 ref = replace(ref, x=px)
                 self.column_from_path.append(k)
             self.rows[k] = (k, ref.x + self.ox, ref.y + self.oy, True, flag, score,
@@ -463,7 +510,7 @@ class _Tracker:
         else:
             # the disk reaches the frame's edge: the prediction is the coarse position
             cx, cy, score = px, py, np.nan
-        ref = self._refine(frame, cx, cy, blur=0.5 * speed)
+        ref = self._refine(frame, cx, cy, blur=self._blur(speed))
         if not self._radius_ok(ref) or math.hypot(ref.x - cx, ref.y - cy) > 3.0:
             return self._missed(k, px, py, score)
         if not np.isfinite(score) and ref.measured_y < _MIN_HOLD_Y:

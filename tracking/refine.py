@@ -21,7 +21,10 @@ level :math:`I_o` just outside. A pixel of the edge band whose intensity is
 
 whatever the grain beside it (black, grey or a bright gap), because a pixel on
 a sharp edge, or a motion-blurred one, mixes the two levels linearly. Inside
-the band the map is 1, outside it 0. The map's centroid is the disk's centre,
+the band the map is 1, outside it 0. The band reaches 2.5 px inside the circle
+and 1 px outside (a sharp edge's pixels reach 0.71 px beyond it), widened each
+way for motion blur by :func:`band_blur`; the blur's length is measured from
+the free fall by :func:`edge_blur`. The map's centroid is the disk's centre,
 and its sum the disk's area, :math:`\\pi R^2`, which gives the radius (the
 calibration) independently of blur.
 
@@ -95,6 +98,7 @@ so it must not hold it, and it keeps showing the area gained among grains
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -202,8 +206,22 @@ _K_THIRD, _Q_THIRD = 3.0, 2.0
 # integers, and the rendering of the edge's mix
 _NOISE_FLOOR = 1.25
 # edge band: from _IN px inside the radius to _OUT px outside (plus the blur); the
-# surroundings' level is sampled in the _OUT_W px beyond it
-_IN, _OUT, _OUT_W = 2.5, 1.5, 1.5
+# surroundings' level is sampled in the _OUT_W px beyond it. A sharp edge's pixels reach
+# 0.71 px beyond the circle (a pixel's half-diagonal): the band holds them, and the
+# surroundings are sampled as near them as that allows (among grains, a level sampled
+# farther out is more often a grain's or a gap's that the edge does not mix: with 1.5 px,
+# the centre of 10 of 11 held-out draws among grains missed 0.15 px RMS, 1 of them now)
+_IN, _OUT, _OUT_W = 2.5, 1.0, 1.5
+_PIXEL_REACH = 0.75
+
+
+def band_blur(length):
+    """How far the edge band must be widened each way for motion blur of ``length`` px.
+
+    A blurred edge's pixels reach half the blur, plus a pixel's half-diagonal, beyond
+    the circle; the band reaches ``_OUT`` px beyond it without widening.
+    """
+    return max(0.5 * length + _PIXEL_REACH - _OUT, 0.0)
 
 
 def coverage_map(win, valid, cx, cy, radius, *, blur=0.0, min_contrast=10.0, n_bins=48,
@@ -250,7 +268,8 @@ def coverage_map(win, valid, cx, cy, radius, *, blur=0.0, min_contrast=10.0, n_b
         by d, the map's centroid moves by ``follow @ d``.
     gained : float
         Coverage the directions set aside as off the circle held beyond the
-        model disk's, px^2.
+        model disk's, and the measured pixels' beyond their clipping to 0-1,
+        px^2: the map's sum plus it is the disk's area.
     """
     n = win.shape[0]
     if ring is None or np.hypot(cx - ring.cx0, cy - ring.cy0) > _SLACK:
@@ -324,6 +343,11 @@ def coverage_map(win, valid, cx, cy, radius, *, blur=0.0, min_contrast=10.0, n_b
         b, r, band, band_good, mr, vals, inner, ip, io, cnt_i.astype(np.float64), contrast,
         good_bin, float(radius), float(r_in), float(r_out), _K_TOL, _TOL_MIN, *_TRIG[n_bins],
         bool(known_radius), raw, outer, _K_THIRD * local + _Q_THIRD)
+    # the map is clipped to 0-1, but its area is not: with noise, clipping raises the pixels
+    # just outside the edge and lowers those inside it, and the band holds more of the
+    # latter (2.5 px inside, 1 px outside): at 8% of the contrast the radius came out
+    # 0.045 px (0.3% at 6 px/cm) short; unclipped, the noise averages out
+    gained += float(np.sum(raw[band_good]) - np.sum(mr[band_good]))
     m = ring.interior.copy()
     m.ravel()[ring.flat] = mr
     return m, n_contrast / n_band, float((band & ok).sum()) / n_band, ring, follow, gained
@@ -421,3 +445,90 @@ def refine_disk(frame, x, y, radius, *, blur=0.0, min_contrast=10.0, n_bins=48,
     return Refined(x=cx + x0, y=cy + y0, radius=area_r, contrast_frac=cfrac,
                    in_frame_frac=vfrac, measured_x=float(max(1.0 - follow[0, 0], 0.0)),
                    measured_y=float(max(1.0 - follow[1, 1], 0.0)), iterations=iterations)
+
+
+def edge_blur(frame, x, y, radius, vx, vy, *, n_bins=32):
+    """Motion blur's length along (vx, vy), px, from the radial profile of a disk's edge.
+
+    For a disk against uniform surroundings (the free fall): along each direction the
+    coverage of the edge's pixels, read from the projectile's and the surroundings'
+    levels there, less a sharp disk's, summed against the distance from the circle, is
+    half the variance of the edge's profile. Motion blur of length :math:`L` along the
+    velocity widens the edge in direction :math:`\\theta` by a box of length
+    :math:`L |\\cos(\\theta - \\phi)|` (variance :math:`L^2 \\cos^2(\\theta - \\phi) / 12`);
+    the pixels, the optics and compression widen it alike all round. The fit of the
+    variance to :math:`a + b \\cos^2(\\theta - \\phi)` gives :math:`L^2 = 12 b`, to second
+    order in the errors of the centre and the radius.
+
+    Parameters
+    ----------
+    frame : ndarray, shape (H, W), float32
+    x, y : float
+        Centre, px (the middle of the exposure: the refined centre).
+    radius : float
+        Radius, px (the measured one).
+    vx, vy : float
+        Velocity, px per frame: the blur is at most its length over a frame.
+    n_bins : int
+        Directions around the edge.
+
+    Returns
+    -------
+    float or None
+        :math:`L^2`, px^2 (may come out slightly negative for a sharp edge, from noise);
+        None where the window leaves the frame, the edge's contrast is too low, or
+        the disk is too small for its edge band (as wide as the frame's motion: the
+        projectile's level is sampled inside it).
+    """
+    speed = float(np.hypot(vx, vy))
+    half_w = 2.5 + 0.5 * speed
+    half = int(np.ceil(radius + half_w + 4.0))
+    ix, iy = int(round(x)), int(round(y))
+    h, w = frame.shape
+    if (ix - half < 0 or iy - half < 0 or ix + half >= w or iy + half >= h
+            or radius < half_w + 8.0):
+        return None
+    win = frame[iy - half:iy + half + 1, ix - half:ix + half + 1].astype(np.float64)
+    idx = np.arange(2 * half + 1, dtype=np.float64) - half
+    dx = idx[None, :] - (x - ix)
+    dy = idx[:, None] - (y - iy)
+    r = np.hypot(dx, dy)
+    b = np.minimum(((np.arctan2(dy, dx) + np.pi) * (n_bins / _TWO_PI)).astype(np.intp),
+                   n_bins - 1)
+    c2 = np.cos((np.arange(n_bins) + 0.5) * (_TWO_PI / n_bins) - np.pi - np.arctan2(vy, vx)) ** 2
+    # the band as wide as the frame's motion allows, then as wide as the blur found (a
+    # band wider than the edge adds only the noise of its pixels, weighted by their
+    # distance from the circle)
+    l2 = _edge_variance(win, r, b, radius, half_w, c2, n_bins)
+    if l2 is not None and l2 < (2.0 * half_w - 6.0) ** 2:
+        l2 = _edge_variance(win, r, b, radius, 3.0 + 0.5 * math.sqrt(max(l2, 0.0)), c2,
+                            n_bins)
+    return l2
+
+
+def _edge_variance(win, r, b, radius, half_w, c2, n_bins):
+    """The fit of :func:`edge_blur` over a band of half-width ``half_w``: ``12 b``."""
+    inner = (r > radius - half_w - 2.5) & (r <= radius - half_w)
+    outer = (r >= radius + half_w) & (r < radius + half_w + 2.5)
+    band = np.abs(r - radius) < half_w
+
+    def level(sel):
+        cnt = np.bincount(b[sel], minlength=n_bins)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return np.bincount(b[sel], weights=win[sel], minlength=n_bins) / cnt
+
+    ip, io = level(inner), level(outer)
+    contrast = ip - io
+    if not np.all(np.isfinite(contrast)) or np.median(np.abs(contrast)) < 10.0:
+        return None
+    ok = np.abs(contrast) >= 0.5 * np.median(np.abs(contrast))
+    bb = b[band]
+    m = (win[band] - io[bb]) / contrast[bb]
+    sharp = np.clip(radius - r[band] + 0.5, 0.0, 1.0)
+    s = np.bincount(bb, weights=(m - sharp) * (r[band] - radius), minlength=n_bins)
+    cnt = np.bincount(bb, minlength=n_bins)
+    ok &= cnt > 0
+    var = 2.0 * s[ok] * (2.0 * half_w) / cnt[ok]
+    a = np.vstack([np.ones(int(ok.sum())), c2[ok]]).T
+    coef, *_ = np.linalg.lstsq(a, var, rcond=None)
+    return 12.0 * float(coef[1])

@@ -40,6 +40,8 @@ def test_among_grains_ejecta_and_closing_crater(case, request, small, centre_rms
     assert m["m_per_px"] == pytest.approx(truth.attrs["m_per_px"], rel=0.003)
     assert m["g_fit_m_s2"] == pytest.approx(9.81, rel=0.05)
     assert m["polarity"] == ("dark" if case == "grains_dark" else "bright")
+    # sharp frames: the exposure measured from the free fall's edges is a small share
+    assert m["exposure_frames"] >= 3 and m["exposure_share"] < 0.2
     # depth of the bottom below the true surface, against the known path
     ok = d["found"].to_numpy() & ~truth["at_edge"].to_numpy()
     err_m = d["y_m"].to_numpy()[ok] - truth["y_m"].to_numpy()[ok]
@@ -53,6 +55,8 @@ def test_blur_noise_compression_within_0_3_px(defects, small, centre_rms):
     d = r.trajectory.data
     assert d["found"].to_numpy()[truth["in_view"].to_numpy()].mean() >= 0.99
     assert centre_rms(d, truth) <= 0.3
+    # the shutter open the whole frame, drawn as 4 positions: a box of sqrt(15/16) the motion
+    assert r.meta["exposure_share"] == pytest.approx(np.sqrt(15 / 16), abs=0.15)
     assert r.meta["v0_m_s"] == pytest.approx(truth.attrs["v0_m_s"], rel=0.005)
     assert abs(r.meta["impact_frame"] - truth.attrs["impact_frame"]) <= _impact_tolerance(truth)
     assert r.meta["m_per_px"] == pytest.approx(truth.attrs["m_per_px"], rel=0.003)

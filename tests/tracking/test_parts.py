@@ -465,3 +465,50 @@ def test_a_disk_lost_in_the_bed_is_searched_for_where_it_was_lost():
     for k in (31, 40, 529):
         px, py, _ = tr._predict(k)
         assert px == pytest.approx(300.0) and 0.0 < py - yl <= 3 * 0.6 + 1e-9
+
+
+def _blurred_disk(shape, x, y, r, length, angle, inside, outside, *, n_pos=41, ss=4):
+    """A disk moving ``length`` px along ``angle`` during the exposure, drawn here
+    independently of the package's renderers: ``ss`` x ``ss`` samples a pixel, the
+    exposure as ``n_pos`` positions (continuous, to a fraction of a sample)."""
+    h, w = shape
+    off = (np.arange(ss) + 0.5) / ss - 0.5
+    ys = (np.arange(h)[:, None] + off).ravel()
+    xs = (np.arange(w)[:, None] + off).ravel()
+    cov = np.zeros((h * ss, w * ss))
+    for s in np.linspace(-0.5, 0.5, n_pos) * length:
+        cov += ((xs[None, :] - x - s * np.cos(angle)) ** 2
+                + (ys[:, None] - y - s * np.sin(angle)) ** 2 <= r * r)
+    cov = cov.reshape(h, ss, w, ss).mean(axis=(1, 3)) / n_pos
+    return (outside + (inside - outside) * cov).astype(np.float32)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_edge_blur_measures_the_motion_blur(seed):
+    """Random draws of blur length (0-8 px), direction, speed (1-3 times the blur),
+    radius, grey levels (contrast 40 or more, either sign) and noise: the blur's length
+    comes back within 0.5 px + 12% of it (noiseless within 0.15 px + 5%): the edge band
+    that it sets holds a blur 2 px longer than it. A disk too small for its edge band (as
+    wide as the frame's motion) is not measured."""
+    from tracking.refine import edge_blur
+
+    rng = np.random.default_rng([seed, 41])
+    for i in range(8):
+        length = rng.uniform(0.0, 8.0)
+        angle = np.pi / 2 + rng.uniform(-0.4, 0.4) * (4.0 if i % 4 == 3 else 1.0)
+        r = rng.uniform(15.0, 30.0)
+        a, b = rng.uniform(0, 255, 2)
+        while abs(a - b) < 40:
+            a, b = rng.uniform(0, 255, 2)
+        lo = max(length, 0.5)  # the blur is at most a frame's motion
+        v = rng.uniform(lo, min(3.0 * lo, 2.0 * (r - 10.5)))
+        n = 2 * int(r + 0.5 * v + 12)
+        x, y = n / 2 + rng.uniform(-1, 1), n / 2 + rng.uniform(-1, 1)
+        img = _blurred_disk((n, n), x, y, r, length, angle, a, b)
+        noise = rng.uniform(0.0, 2.5) if i % 2 else 0.0
+        img += rng.normal(0.0, noise, img.shape).astype(np.float32) if noise else 0.0
+        l2 = edge_blur(img, x, y, r, v * np.cos(angle), v * np.sin(angle))
+        tol = 0.5 + 0.12 * length if noise else 0.15 + 0.05 * length
+        assert abs(np.sqrt(max(l2, 0.0)) - length) < tol, (i, length, l2, r, a - b, noise, v)
+    img = _blurred_disk((60, 60), 30.0, 30.0, 8.0, 4.0, np.pi / 2, 40.0, 200.0)
+    assert edge_blur(img, 30.0, 30.0, 8.0, 0.0, 12.0) is None

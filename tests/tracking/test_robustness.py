@@ -103,13 +103,11 @@ def test_never_a_wrong_trajectory_without_a_flag(draw):
     assert not misses or result.flagged, (category, misses)
 
 
-# Measured: this sampled draw misses a target, flagged, so the test above holds (320 x 240
-# px at 6 px/cm, where a grain is 2 to 3 px across). The benchmark's table in
-# docs/tracking-accuracy.md has the rates over many draws.
-KNOWN = {
-    "grains": "seed 1100, 6.0 px/cm: centre RMS 0.23 px (target 0.15), flagged by its "
-              "0.17 px scatter",
-}
+# Sampled draws measured to miss a target (flagged, so the test above holds), by category,
+# with the numbers; none now (seed 1100 of the grains, 6 px/cm, missed with 0.23 px RMS
+# until the edge band was narrowed). The benchmark's table in docs/tracking-accuracy.md has
+# the rates over many draws.
+KNOWN: dict[str, str] = {}
 
 
 def test_meets_every_target(draw, request):
@@ -158,9 +156,12 @@ def test_a_grain_a_little_beyond_the_projectiles_grey_is_no_mix_of_its_edge():
     light grains, its pixels in the edge band lie 22% of that edge's contrast beyond
     the projectile's level: no mix of the two. The tracker's smallest usable contrast
     (a fifth of the projectile's 92 grey levels against the backdrop) once stood for
-    the frame's noise in that test, which let them pass for coverage: the centre was
-    0.64 px off. The frame's own noise (nil here; 1.25 grey levels at least, for the
-    rounding) sets those directions aside: 0.11 px.
+    the frame's noise in that test, which let them pass for coverage: in the edge band
+    widened by 0.5 px each way (the band of before, and the one for 1.5 px of motion
+    blur) the centre is 0.24 px off that way, 0.12 px without; the frame's own noise
+    (nil here; 1.25 grey levels at least, for the rounding) sets those directions
+    aside. The band of a sharp frame, 1 px beyond the circle, takes in little of that
+    grain: within 0.15 px either way.
     """
     draw = random_scene(211, "grains")
     frames, truth = render_drop(draw, n_frames=209)
@@ -169,10 +170,14 @@ def test_a_grain_a_little_beyond_the_projectiles_grey_is_no_mix_of_its_edge():
     frame = frames[k].astype(np.float32)
     r = truth.attrs["radius_px"]
     for dx, dy in [(0.6, 0.4), (-0.5, 0.3), (0.0, -0.6)]:
-        ref = refine_disk(frame, x + dx, y + dy, r, blur=0.38, min_contrast=0.2 * 92, noise=0.0)
+        for blur in (0.0, 0.5):
+            ref = refine_disk(frame, x + dx, y + dy, r, blur=blur, min_contrast=0.2 * 92,
+                              noise=0.0)
+            assert np.hypot(ref.x - x, ref.y - y) < 0.15
+        ref = refine_disk(frame, x + dx, y + dy, r, blur=0.0, min_contrast=0.2 * 92)
         assert np.hypot(ref.x - x, ref.y - y) < 0.15
-    old = refine_disk(frame, x + 0.6, y + 0.4, r, blur=0.38, min_contrast=0.2 * 92)
-    assert np.hypot(old.x - x, old.y - y) > 0.5
+    old = refine_disk(frame, x + 0.6, y + 0.4, r, blur=0.5, min_contrast=0.2 * 92)
+    assert np.hypot(old.x - x, old.y - y) > 0.2
 
 
 def test_a_disk_leaving_through_a_vignetted_corner_is_followed_to_the_edge():
@@ -222,10 +227,10 @@ def test_a_column_the_edge_hardly_holds_is_fitted_with_its_neighbours(seed, monk
     assert rms_fit < 0.8 * rms_plain, (rms_fit, rms_plain)
 
 
-def _drop_among(projectile_grey, seed):
+def _drop_among(projectile_grey, seed, n_frames=150):
     """A slow drop into a disordered bed of grains 112 and 117 on a backdrop of 154."""
     scene = DropScene(width_px=320, height_px=240, px_per_cm=12.0, fps=1000.0, v0_m_s=1.0,
-                      t_first_s=-0.03, n_frames=150, surface_y_px=85.0, x_px=160.3,
+                      t_first_s=-0.03, n_frames=n_frames, surface_y_px=85.0, x_px=160.3,
                       levels=(154.0, 112.0, 117.0, projectile_grey), packing="disordered",
                       bed_fill=1.05, ejecta=5, seed=seed)
     frames, truth = render_drop(scene)
@@ -242,11 +247,12 @@ def test_a_centre_resting_on_a_few_directions_of_the_edge_is_warned(seed):
     of the backdrop's grey touches it: in the frames where under a fifth of the
     edge has contrast, the centre rests on a few directions and takes their
     errors whole, without scattering (over the robustness benchmark's draws such
-    frames were off by 0.18 px RMS). More than a tenth of the frames after impact
-    are such here, and the trajectory says so; a dark projectile in the same bed
-    passes the check.
+    frames were off by 0.18 px RMS; here 0.15-0.17 px). Recorded on for 0.1 s
+    with the disk at rest among the grains, more than a tenth of the frames after
+    impact are such here (about half), and the trajectory says so; a dark
+    projectile in the same bed passes the check.
     """
-    r, truth = _drop_among(114.5, seed)
+    r, truth = _drop_among(114.5, seed, n_frames=250)
     check = r.meta["checks"]["edge_share"]
     d = r.trajectory.data
     k0 = truth.attrs["impact_frame"]
@@ -256,7 +262,7 @@ def test_a_centre_resting_on_a_few_directions_of_the_edge_is_warned(seed):
     assert not check["passed"] and r.flagged
     assert any("under 20% of the projectile's edge" in w for w in r.warnings)
 
-    r, _ = _drop_among(20.0, seed)
+    r, _ = _drop_among(20.0, seed, n_frames=250)
     check = r.meta["checks"]["edge_share"]
     assert check["passed"] and check["frames"] == 0
     assert not any("projectile's edge stands out" in w for w in r.warnings)
