@@ -495,7 +495,8 @@ def edge_blur(frame, x, y, radius, vx, vy, *, n_bins=32):
     r = np.hypot(dx, dy)
     b = np.minimum(((np.arctan2(dy, dx) + np.pi) * (n_bins / _TWO_PI)).astype(np.intp),
                    n_bins - 1)
-    c2 = np.cos((np.arange(n_bins) + 0.5) * (_TWO_PI / n_bins) - np.pi - np.arctan2(vy, vx)) ** 2
+    cos_t, sin_t = _TRIG[n_bins]
+    c2 = ((cos_t * vx + sin_t * vy) / max(speed, 1e-12)) ** 2  # cos^2 to the velocity
     # the band as wide as the frame's motion allows, then as wide as the blur found (a
     # band wider than the edge adds only the noise of its pixels, weighted by their
     # distance from the circle)
