@@ -82,7 +82,9 @@ The centre is then iterated: the model fill follows the estimate, so the
 centroid of a map whose edge is filled to a share :math:`J` (a 2 x 2 matrix,
 the identity where all of it is) moves by :math:`J d` when the estimate
 moves by :math:`d`; each step is taken :math:`(I - J)^{-1}` times as far
-(at most 5 times), until the estimate moves less than ``tol`` (0.01 px).
+(at most 5 times), until the estimate moves less than ``tol`` (0.01 px), or
+by no less than the step before (a disk buried among grains, a tenth of its
+edge measured: which directions hold it changes as it moves, and it cycles).
 How much the measured directions hold the centre is reported as the share
 of a whole edge's hold, the diagonal of :math:`I - J` at the end
 (``measured_x``, ``measured_y``). A disk cut
@@ -93,7 +95,12 @@ its edge) better than its column.
 The radius is that of the map's area, the directions set aside as off the
 circle counted as measured: it measures the known radius (in the free fall),
 so it must not hold it, and it keeps showing the area gained among grains
-(the `area` check of the tracking).
+(the `area` check of the tracking). Where the radius is known, the band's
+pixels farther inside the circle than the band reaches outside it count as
+covered and the rest are clipped to 0-1, symmetric about the circle, so that
+the biases of clipping noise (which lowers the pixels inside and raises those
+outside) and of compression's ringing on either side cancel; for a first
+guess the band is summed unclipped.
 """
 
 from __future__ import annotations
@@ -213,6 +220,8 @@ _NOISE_FLOOR = 1.25
 # the centre of 10 of 11 held-out draws among grains missed 0.15 px RMS, 1 of them now)
 _IN, _OUT, _OUT_W = 2.5, 1.0, 1.5
 _PIXEL_REACH = 0.75
+# a move smaller than this, no smaller than the one before, ends the iteration (px)
+_CYCLE = 0.1
 
 
 def band_blur(length):
@@ -268,8 +277,10 @@ def coverage_map(win, valid, cx, cy, radius, *, blur=0.0, min_contrast=10.0, n_b
         by d, the map's centroid moves by ``follow @ d``.
     gained : float
         Coverage the directions set aside as off the circle held beyond the
-        model disk's, and the measured pixels' beyond their clipping to 0-1,
-        px^2: the map's sum plus it is the disk's area.
+        model disk's, and the measured pixels' beyond their clipping to 0-1
+        (where ``known_radius``, only the pixels farther inside the circle than
+        the band reaches outside it, counted as covered), px^2: the map's sum
+        plus it is the disk's area.
     """
     n = win.shape[0]
     if ring is None or np.hypot(cx - ring.cx0, cy - ring.cy0) > _SLACK:
@@ -343,11 +354,21 @@ def coverage_map(win, valid, cx, cy, radius, *, blur=0.0, min_contrast=10.0, n_b
         b, r, band, band_good, mr, vals, inner, ip, io, cnt_i.astype(np.float64), contrast,
         good_bin, float(radius), float(r_in), float(r_out), _K_TOL, _TOL_MIN, *_TRIG[n_bins],
         bool(known_radius), raw, outer, _K_THIRD * local + _Q_THIRD)
-    # the map is clipped to 0-1, but its area is not: with noise, clipping raises the pixels
-    # just outside the edge and lowers those inside it, and the band holds more of the
-    # latter (2.5 px inside, 1 px outside): at 8% of the contrast the radius came out
-    # 0.045 px (0.3% at 6 px/cm) short; unclipped, the noise averages out
-    gained += float(np.sum(raw[band_good]) - np.sum(mr[band_good]))
+    # the map is clipped to 0-1; its area is not the clipped map's: with noise, clipping
+    # raises the pixels just outside the edge and lowers those inside it, and the band holds
+    # more of the latter (2.5 px inside, 1 px outside): at 8% of the contrast the radius came
+    # out 0.045 px (0.3% at 6 px/cm) short. Unclipped, the noise averages out, but
+    # compression's ringing beside the edge does not (the scale 0.66% off at contrast 42,
+    # JPEG q51).
+    # With the radius known, the band's pixels farther inside than it reaches outside are
+    # counted as covered, and the rest, symmetric about the circle, clipped: the two
+    # clippings' biases cancel, and so do the ringing's (random draws of radius, contrast,
+    # noise, compression and blur: 0.014-0.020 px RMS, against 0.028-0.035 either way)
+    if known_radius:
+        deep = band_good & (r <= radius - _OUT - blur)
+        gained += float(np.sum(1.0 - mr[deep]))
+    else:
+        gained += float(np.sum(raw[band_good]) - np.sum(mr[band_good]))
     m = ring.interior.copy()
     m.ravel()[ring.flat] = mr
     return m, n_contrast / n_band, float((band & ok).sum()) / n_band, ring, follow, gained
@@ -416,6 +437,7 @@ def refine_disk(frame, x, y, radius, *, blur=0.0, min_contrast=10.0, n_bins=48,
     mask_radius = int(np.ceil(radius + blur + 4.0))
     ring = None
     iterations = 0
+    last_move = np.inf
     for it in range(1, max_iterations + 1):
         iterations = it
         m, cfrac, vfrac, ring, follow, gained = coverage_map(
@@ -439,6 +461,13 @@ def refine_disk(frame, x, y, radius, *, blur=0.0, min_contrast=10.0, n_bins=48,
             break  # drifted to the window's border: stop, the caller judges
         if moved < tol:
             break
+        if it >= 3 and moved >= last_move and moved < _CYCLE:
+            # no longer contracting: which directions hold the centre changes as it moves
+            # by hundredths of a pixel (a disk buried among grains, a tenth of its edge
+            # measured, cycles through three points 0.04 px apart until max_iterations);
+            # any of them is as good
+            break
+        last_move = moved
     # the area of the disk as measured (the directions set aside as off the circle count
     # as seen: the known radius is measured by this area, so it must not hold it)
     area_r = float(np.sqrt(max(m.sum() + gained, 0.0) / np.pi))

@@ -512,3 +512,45 @@ def test_edge_blur_measures_the_motion_blur(seed):
         assert abs(np.sqrt(max(l2, 0.0)) - length) < tol, (i, length, l2, r, a - b, noise, v)
     img = _blurred_disk((60, 60), 30.0, 30.0, 8.0, 4.0, np.pi / 2, 40.0, 200.0)
     assert edge_blur(img, 30.0, 30.0, 8.0, 0.0, 12.0) is None
+
+
+@pytest.mark.parametrize("seed", range(2))
+def test_area_radius_of_noisy_compressed_blurred_disks(seed):
+    """The area radius, where the radius is known (the tracker's), on random draws of
+    radius (8-40 px), sub-pixel centre, grey levels (either sign, contrast 30 or more, 3
+    noise deviations clear of 0 and 255), noise up to 12% of the contrast, JPEG quality
+    40-95 in 60% of draws and blur of 0-4 px in 30%, drawn independently of the package's
+    renderers: within 0.05 px in each draw (the mean of 4 frames), and 0.025 px RMS over
+    them. Clipping the whole band to 0-1 biased it by -0.02 px on average (noise), the band
+    unclipped by +0.02 px (compression's ringing beside the edge)."""
+    cv2 = pytest.importorskip("cv2")
+    from tracking.refine import band_blur
+
+    rng = np.random.default_rng([seed, 43])
+    errs = []
+    for _ in range(16):
+        r = rng.uniform(8.0, 40.0)
+        while True:
+            a, b = rng.uniform(0, 255, 2)
+            noise = rng.uniform(0.0, 0.12) * abs(a - b)
+            if abs(a - b) >= 30 and min(a, b) > 3 * noise and max(a, b) < 255 - 3 * noise:
+                break
+        q = int(rng.uniform(40, 95)) if rng.random() < 0.6 else None
+        length = rng.uniform(0.0, 4.0) if rng.random() < 0.3 else 0.0
+        n = 2 * int(r + 14)
+        e = []
+        for _ in range(4):
+            x, y = n / 2 + rng.uniform(-1, 1), n / 2 + rng.uniform(-1, 1)
+            img = _blurred_disk((n, n), x, y, r, length, np.pi / 2, a, b)
+            img = img + rng.normal(0.0, noise, img.shape)
+            if q is not None:
+                _, buf = cv2.imencode(".jpg", np.clip(np.round(img), 0, 255).astype(np.uint8),
+                                      [cv2.IMWRITE_JPEG_QUALITY, q])
+                img = cv2.imdecode(buf, cv2.IMREAD_GRAYSCALE)
+            ref = refine_disk(img.astype(np.float32), x + 0.3, y - 0.3, r,
+                              blur=band_blur(length), min_contrast=10.0,
+                              noise=max(noise, 0.5))
+            e.append(ref.radius - r)
+        errs.append(float(np.mean(e)))
+        assert abs(errs[-1]) < 0.05, (r, a, b, noise, q, length, errs[-1])
+    assert np.sqrt(np.mean(np.square(errs))) < 0.025
