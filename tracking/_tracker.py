@@ -40,6 +40,8 @@ _FOUND = ("ok", "edge", "low_contrast")
 # without a measure hold the radius the refinement was given, so the measured radius
 # moves to the disk's own as the frames follow one another
 _CLEAN_CONTRAST = 0.9
+# share of the edge with contrast in a frame of the free fall the blur is measured from
+_BLUR_CONTRAST = 0.5
 _MEASURED_Y = 0.15  # share of a whole edge's hold on the row that places a cut disk
 _MEASURED_X = 0.05  # and on the column, below which the column is the path's
 # the same for a disk the frame's edge cuts: its columns held by 5-9% of an edge, among grains
@@ -115,7 +117,7 @@ class _Tracker:
         self.contrast = None
         self.min_contrast = 5.0
         self.history = []  # (k, x, y) of found frames
-        self.columns = []  # (y, x) of found frames whose column was measured
+        self.columns = []  # (k, y, x) of found frames whose column was measured
         self.column_from_path = []  # frames whose column is the path's, not measured
         self.hold_x = {}  # frame -> share of a whole edge's hold on its column
         self.column_fitted = []  # frames whose column is fitted with its neighbours'
@@ -227,15 +229,21 @@ class _Tracker:
         self.hold_x[k] = ref.measured_x
         self.history.append((k, ref.x, ref.y))
         if ref.measured_x >= (_MEASURED_X if flag != "edge" else _MEASURED_X_CUT):
-            self.columns.append((ref.y, ref.x))
+            self.columns.append((k, ref.y, ref.x))
         self.misses = 0
         settled = self.radius_given is not None or len(self.clean_radii) >= _SETTLE
         if not settled:
             # refined with a provisional radius: keep the frame to redo it once settled
             self.pending.append((len(self.rows) - 1, frame.copy(), ref.x, ref.y, score))
         clear = ref.y + R < self.surface.row_at(ref.x) - max(2.0, 2 * self.surface.roughness_px)
-        if flag == "ok" and ref.contrast_frac > _CLEAN_CONTRAST and clear:
+        if flag == "ok" and clear and ref.contrast_frac > _BLUR_CONTRAST:
+            # also where under 90% of the edge has contrast: until the blur is measured the
+            # band is as wide as a whole frame's motion, and compression's ringing and noise
+            # beside the edge set more of such a band's directions aside (a drop at 6 px a
+            # frame, JPEG at quality 58: 60-70% of its edge, 92-96% with the band the
+            # measured blur gives), so that no frame was clean enough to measure it from
             self._measure_blur(k, frame, ref)
+        if flag == "ok" and ref.contrast_frac > _CLEAN_CONTRAST and clear:
             self.clean_radii.append(ref.radius)
             if len(self.clean_radii) >= 3:
                 # the radius the refinement holds the edge to: the image's own, also where
@@ -255,14 +263,17 @@ class _Tracker:
             self.appearance.learn(frame, ref.x, ref.y, gain=gain)
 
     def _measure_blur(self, k, frame, ref):
-        """Measure the motion blur of a clean frame of the free fall: the exposure.
+        """Measure the motion blur of a frame of the free fall: the exposure.
+
+        Frames with the disk whole in view, clear of the bed, half its edge or more with a
+        measure (``_BLUR_CONTRAST``), moving at least ``_BLUR_SPEED`` px a frame.
 
         The blur's length along the velocity (:func:`tracking.refine.edge_blur`), over the
         speed, is the share of the frame interval the shutter is open; fitted by least
         squares, as ``L^2 = e^2 v^2``, to the last ``_BLUR_FRAMES`` frames (weighted by
         their speed: a slow frame's blur is too short to measure, and matters little).
         """
-        if len(self.clean_radii) < 3 or len(self.history) < 2:
+        if len(self.history) < 2:
             return
         kp, xp, yp = self.history[-2]
         if not 0 < k - kp <= 2:
@@ -273,7 +284,9 @@ class _Tracker:
         if (speed < _BLUR_SPEED or ref.y + self.radius + 5.0 + 0.5 * speed
                 >= s.row_at(ref.x) - max(2.0, 2.0 * s.roughness_px)):
             return
-        l2 = edge_blur(frame, ref.x, ref.y, self.radius, vx, vy)
+        # the frame's own area radius: good to hundredths of a pixel whatever the radius
+        # the band was drawn with, and before that radius is settled
+        l2 = edge_blur(frame, ref.x, ref.y, ref.radius, vx, vy)
         if l2 is None:
             return
         self.blur_seen = self.blur_seen[-(_BLUR_FRAMES - 1):] + [(speed, l2)]
@@ -287,22 +300,64 @@ class _Tracker:
         its speed, a curve in the bed), or x."""
         if len(self.columns) < 3:
             return x
-        ys, xs = np.array(self.columns[-_PATH_FRAMES:], dtype=float).T
+        _, ys, xs = np.array(self.columns[-_PATH_FRAMES:], dtype=float).T
         if np.ptp(ys) < 2.0:
             return float(np.median(xs))
         slope, icpt = np.polyfit(ys - ys[-1], xs, 1)
         return float(icpt + slope * (y - ys[-1]))
 
+    def _settle_late(self):
+        """At the end of the pass, redo the frames still refined with a provisional radius.
+
+        Where fewer than ``_SETTLE`` frames of the whole recording were clean, the radius
+        never settled and the frames were kept as first refined, with the size the
+        detection guessed (held-out seed 16166: 2.4% large, and the rows of the disk
+        entering the view 2 px off): they are refined again with the median area radius
+        of the clean frames or, without any, of the frames where the disk was whole in
+        view.
+        """
+        if not self.pending or self.radius_given is not None:
+            return
+        radii = self.clean_radii or [r[7] for r in self.rows if r[4] == "ok" and r[3]]
+        if radii:
+            self.radius = float(np.median(radii))
+            self._redo_pending()
+
     def _redo_pending(self):
-        """Refine again, with the settled radius, the frames refined before it was known."""
+        """Refine again, with the settled radius, the frames refined before it was known.
+
+        A frame whose disk, as first measured, was not of the settled size (more than 25%
+        off: a part of the projectile, or another disk, taken for it while its size was a
+        guess; a disk with a stripe of the backdrop's grey entering the view showed its
+        larger half as a disk of half its radius), or that does not hold a disk of that
+        size (too little of a cut disk's edge), is taken out of the path; those before the
+        first frame kept are looked back on, as frames before the first detection are
+        (:meth:`_look_back`).
+        """
+        dropped = []
         for i, frame, x, y, score in self.pending:
+            k, _, _, _, flag, _, _, r_first = self.rows[i]
             ref = self._refine(frame, x, y, blur=0.0)
             if ref is None:
                 continue
-            k, _, _, _, flag, _, _, _ = self.rows[i]
+            if (abs(r_first / self.radius - 1.0) > 0.25 or not self._radius_ok(ref)
+                    or (ref.in_frame_frac < 0.999 and _cut_unplaced(ref))):
+                self.rows[i] = (k, np.nan, np.nan, False, "not_found", score, np.nan, np.nan)
+                dropped.append((k, frame))
+                continue
             self.rows[i] = (k, ref.x + self.ox, ref.y + self.oy, True, flag, score,
                             ref.contrast_frac, ref.radius)
         self.pending = []
+        if dropped:
+            gone = {k for k, _ in dropped}
+            self.history = [h for h in self.history if h[0] not in gone]
+            self.columns = [c for c in self.columns if c[0] not in gone]
+            self.column_from_path = [k for k in self.column_from_path if k not in gone]
+            for k in gone:
+                self.hold_x.pop(k, None)
+            first = self.history[0][0] if self.history else len(self.rows)
+            self.unseen = sorted([*self.unseen, *((k, f) for k, f in dropped if k < first)],
+                                 key=lambda kf: kf[0])[-_LOOK_BACK:]
 
     # -- the pass --------------------------------------------------------------
     def start(self, frame):
@@ -602,6 +657,7 @@ def run_pass(source: FrameSource, opts: TrackOptions, fps, *, progress=False, de
             bar.update(1)
     finally:
         bar.close()
+    tracker._settle_late()
     tracker._look_back()
     tracker._fit_columns()
     if not tracker.rows:

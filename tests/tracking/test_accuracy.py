@@ -92,3 +92,32 @@ def test_a_painted_stripe_across_the_disk_keeps_the_scale(level):
     assert r.ok, r.reason
     assert r.meta["m_per_px"] == pytest.approx(truth.attrs["m_per_px"], rel=3e-3)
     assert r.meta["v0_m_s"] == pytest.approx(2.38, rel=5e-3)
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_a_short_exposure_is_measured_where_the_default_band_hides_the_edge(seed):
+    """A shutter open a fifth of the frame, 5-6 px of motion a frame, noise and JPEG at
+    quality 58, the disk entering through the frame's top. Until the blur is measured the
+    edge band is as wide as a whole frame's motion, and the compression's ringing in it
+    left 60-70% of the edge with a measure: no frame of the free fall was clean enough
+    (90%) to measure the blur, or the radius, from. The radius never settled, and the
+    frames of the entering disk, refined with the detection's guess of its size, came out
+    1.8-2.4 px off in their row (held-out seed 16166: 0.52 px RMS). The blur is measured
+    where half the edge has a measure, and frames refined with a guessed size are refined
+    again at the end of the pass if the size never settled."""
+    from tracking import DropScene
+
+    scene = DropScene(width_px=480, height_px=360, px_per_cm=20.0, fps=700.0, v0_m_s=2.0,
+                      t_first_s=-0.06, n_frames=80, surface_y_px=250.0, x_px=240.3,
+                      levels=(126.7, 71.7, 150.5, 232.9), exposure=0.2, n_sub=2, noise=1.4,
+                      jpeg_quality=58, packing="disordered", seed=seed)
+    frames, truth = render_drop(scene)
+    r = track_frames(frames, fps=scene.fps)
+    assert r.ok, r.reason
+    assert r.meta["exposure_share"] == pytest.approx(0.2, abs=0.05)
+    d = r.trajectory.data
+    found = d["found"].to_numpy()
+    err = np.hypot(d["x_px"] - truth["x_px"], d["y_px"] - truth["y_px"]).to_numpy()
+    entering = found & truth["at_edge"].to_numpy() & (truth["y_px"].to_numpy() < 100)
+    assert entering.sum() >= 8 and err[entering].max() < 0.1
+    assert err[found].max() < 0.2

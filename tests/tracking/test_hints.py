@@ -218,3 +218,29 @@ def test_a_disk_with_a_stripe_of_the_backdrops_grey_is_found(seed):
     r = _tracked_to_targets(scene)
     assert r.meta["m_per_px"] == pytest.approx(0.01 / scene.px_per_cm, rel=0.003)
     assert r.meta["v0_m_s"] == pytest.approx(v0, rel=0.005)
+
+
+@pytest.mark.parametrize("seed", [3, 4])
+def test_a_half_taken_for_the_disk_before_its_size_settles_is_dropped(seed):
+    # a disk 89 px across with a stripe of nearly the backdrop's grey entering through the
+    # frame's top at 12 px a frame: its larger half in view is found first, as a disk of
+    # 22-36 px radius, while the size is a guess; refined again with the settled radius
+    # such frames were kept, 30 px off, and the gravity's angle and g fitted to them
+    # (held-out seed 16074: g 98.6 m/s^2, stopped; these two seeds stopped as jumps).
+    # Frames first measured at another size are dropped and looked back on from the
+    # first frames kept
+    b = 68.1
+    v0 = 3.3
+    scene = DropScene(width_px=480, height_px=360, px_per_cm=20.0, fps=900.0, v0_m_s=v0,
+                      t_first_s=-0.032, n_frames=110, surface_y_px=180.0, x_px=240.3,
+                      levels=(b, 127.0, 188.9, 120.9), marker="stripe", marker_level=b - 2.5,
+                      spin_rad_s=2.8, packing="disordered", seed=seed)
+    frames, truth = render_drop(scene)
+    r = track_frames(frames, fps=scene.fps)
+    assert r.ok, r.reason
+    d = r.trajectory.data
+    found = d["found"].to_numpy()
+    assert found[truth["in_view"].to_numpy()].all()
+    err = np.hypot(d["x_px"] - truth["x_px"], d["y_px"] - truth["y_px"]).to_numpy()
+    assert err[found].max() < 0.2
+    assert r.meta["v0_m_s"] == pytest.approx(v0, rel=0.005)
