@@ -288,7 +288,10 @@ def analyse(tracker, source, opts, fps, fps_source, name, warn):
                       "limit": f"area radius after impact within {MAX_AREA_SHIFT} px of the "
                                "free fall's"}
     contrast = pos["contrast"].to_numpy()
-    after = np.isin(flags, ("ok", "low_contrast")) & (frames > k0 + 2)
+    # a disk the frame's edge cuts rests on its edge in view alone: leaving the frame's
+    # bottom among grains, with a fifth of its edge measured, it was placed up to 1.1 px
+    # off with nothing to say so (held-out seed 18278)
+    after = np.isin(flags, ("ok", "low_contrast", "edge")) & (frames > k0 + 2)
     faint = after & (contrast < MIN_EDGE_SHARE)
     faint_share = float(faint.sum() / after.sum()) if after.any() else 0.0
     checks["edge_share"] = {"passed": not faint_share > MAX_FAINT_SHARE,
@@ -324,9 +327,9 @@ def analyse(tracker, source, opts, fps, fps_source, name, warn):
         warn.append(f"{name}: in {int(faint.sum())} of the {int(after.sum())} frames after "
                     f"impact ({_ranges(frames[faint])}) under {100 * MIN_EDGE_SHARE:g}% of the "
                     "projectile's edge stands out from what touches it (grains of its grey, or "
-                    "a third grey in the gaps beside it): the centre there rests on a few "
-                    "directions and can be off by a few tenths of a pixel (up to about one "
-                    "where under a tenth of it does) without scattering")
+                    "a third grey in the gaps beside it) or is in view: the centre there rests "
+                    "on a few directions and can be off by a few tenths of a pixel (up to "
+                    "about one where under a tenth of it does) without scattering")
     if not checks["v0"]["passed"]:
         surface_said = (f"mostly the surface row's {surf_err:.2f} px (a slow drop reaches "
                         "the bed slowly, so the row's error moves the impact, and v0, the "
