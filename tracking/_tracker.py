@@ -125,7 +125,7 @@ class _Tracker:
         # share of the frame interval the shutter is open (a whole frame until the free
         # fall measures it): the blur is exposure * speed (self._blur)
         self.exposure = 1.0
-        self.blur_seen = []  # (speed px/frame, blur length squared px^2) of clean frames
+        self.blur_seen = []  # (speed px/frame, blur length squared px^2) of free-fall frames
         self.misses = 0
         self.rows = []
         self.pending = []
