@@ -91,6 +91,15 @@ contrast; a disk at rest for thousands of frames among grains that close in on i
 tenth of its edge with contrast, was off by 0.2-0.5 px RMS, up to 0.9 px, in a long
 recording of ``benchmarks/long_video.py``)."""
 
+MAX_CLIPPED = 0.2
+"""Largest share of the levels just beside the projectile's edge in the free fall (outside or
+inside it) at the sensor's full scale or zero that passes unflagged: where the backdrop is
+brighter than the sensor reads, the edge's pixels that mix little of the projectile read the
+full scale, and the disk's area reads small (rendered drops with the backdrop 1.2 to 3 times
+the full scale all round: the radius 0.09-0.36 px small whatever its size, 0.25-1.0% of 36 px
+and 0.13-0.54% of 67 px, unflagged before this check; a real back-lit recording, 15 frames of
+a ball at 30,000 fps, has 92% of them at full scale)."""
+
 MAX_FAINT_SHARE = 0.1
 """Largest share of the frames after impact below :data:`MIN_EDGE_SHARE` that passes
 unflagged."""
@@ -156,6 +165,23 @@ def analyse(tracker, source, opts, fps, fps_source, name, warn):
                 f"means a disk {2 * tracker.radius_given:.1f} px across, but the projectile "
                 f"measures {scale.diameter_px:.1f} px; correct one of the two options")
     radius = scale.diameter_px / 2 if np.isfinite(scale.diameter_px) else tracker.radius
+    clip_out, clip_in = (np.median(tracker.clipped, axis=0) if tracker.clipped else (0.0, 0.0))
+    meta["edge_clipped_share"] = {"outside": float(clip_out), "inside": float(clip_in)}
+    if max(clip_out, clip_in) > MAX_CLIPPED:
+        out = clip_out >= clip_in
+        said = ("the scale from it" if scale.source == "diameter" else
+                "the depths (the bottom's row is the centre's plus the radius)")
+        warn.append(f"{name}: in the free fall {100 * max(clip_out, clip_in):.0f}% of the "
+                    f"levels just {'outside' if out else 'inside'} the projectile's edge read "
+                    "the sensor's full scale or zero ("
+                    + ("a backdrop that saturates it" if out else "a projectile beyond its "
+                       "range") + "): the edge's pixels that would lie beyond the clipped level "
+                    f"read it, so the disk's diameter ({2 * radius:.2f} px) reads "
+                    f"{'small' if out else 'large'}, and {said} with it (in rendered drops, "
+                    "the radius by 0.1-0.35 px with the backdrop 1.2-3 times the full "
+                    "scale: 0.25-1.0% at 36 px, 1.4% at 13 px); give "
+                    "--px-per-cm from a ruler in the view, or film with the levels within "
+                    "the sensor's range")
     if surf.n_columns and surf.roughness_px > ROUGH * radius:
         return pos, meta, None, (
             f"{name}: the bed's surface found in the first frame is too ragged to trust "

@@ -122,6 +122,9 @@ class _Tracker:
         self.hold_x = {}  # frame -> share of a whole edge's hold on its column
         self.column_fitted = []  # frames whose column is fitted with its neighbours'
         self.clean_radii = []
+        # share of the samples beside the edge at the sensor's full scale or zero, per clean
+        # frame (clipped levels make the edge's area, the diameter, read wrong)
+        self.clipped = []
         # share of the frame interval the shutter is open (a whole frame until the free
         # fall measures it): the blur is exposure * speed (self._blur)
         self.exposure = 1.0
@@ -245,6 +248,7 @@ class _Tracker:
             self._measure_blur(k, frame, ref)
         if flag == "ok" and ref.contrast_frac > _CLEAN_CONTRAST and clear:
             self.clean_radii.append(ref.radius)
+            self.clipped.append(clipped_share(frame, ref.x, ref.y, ref.radius))
             if len(self.clean_radii) >= 3:
                 # the radius the refinement holds the edge to: the image's own, also where
                 # the scale is given (a given scale is good to a percent, the image's
@@ -622,6 +626,34 @@ def _parabola(t0, t1, f0, f1, f2, t):
     a = (d0 - d1) / (t0 - t1)
     b = d0 - a * t0
     return f2 + b * t + a * t * t, b + 2 * a * t
+
+
+_RING_COS, _RING_SIN = np.cos(np.linspace(0, 2 * np.pi, 96, endpoint=False)), np.sin(
+    np.linspace(0, 2 * np.pi, 96, endpoint=False))
+# the levels a frame's pixels cannot go beyond (frames are on the 8-bit scale, whatever
+# the depth: 4095 of 12 bits reads 255), less what the depth's rounding leaves
+_FULL_SCALE, _ZERO = 255.0 - 1e-3, 1e-3
+
+
+def clipped_share(frame, x, y, radius):
+    """Shares of the samples just outside a disk's edge (1-2.5 px beyond it) and just inside
+    it (2.5-5 px) that read the sensor's full scale or zero.
+
+    Where a level beside the edge is clipped (a back-lit backdrop that saturates the
+    sensor, a black projectile below its zero), the edge's pixels do not mix the two levels
+    linearly: those that would lie beyond the clipped level read it, so their coverage
+    reads as none where the surroundings clip (the disk's area, and the scale from its
+    diameter, read small) and as whole where the projectile's level does (they read large).
+    """
+    h, w = frame.shape
+    out = []
+    for lo, hi in ((radius + 1.0, radius + 2.5), (radius - 5.0, radius - 2.5)):
+        r = np.array([lo, 0.5 * (lo + hi), hi])[:, None]
+        xi = np.clip(np.rint(x + r * _RING_COS).astype(np.intp), 0, w - 1)
+        yi = np.clip(np.rint(y + r * _RING_SIN).astype(np.intp), 0, h - 1)
+        v = frame[yi, xi]
+        out.append(float(np.mean((v >= _FULL_SCALE) | (v <= _ZERO))))
+    return tuple(out)
 
 
 def _edge_contrast(frame, x, y, radius):

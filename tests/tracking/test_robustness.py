@@ -281,3 +281,35 @@ def test_a_cut_disk_resting_on_a_faint_edge_is_warned():
     assert np.nanmax(err[cut]) > 0.3  # the defect this test is about is still there
     assert not r.meta["checks"]["edge_share"]["passed"]
     assert any("edge stands out" in w for w in r.warnings)
+
+
+@pytest.mark.parametrize("levels, clipped", [
+    ((1.5 * 255, None, None, 40.0), "outside"),   # a back light brighter than the sensor reads
+    ((200.0, None, None, -100.0), "inside"),      # a black projectile beyond the sensor's zero
+    ((240.0, None, None, 40.0), None),            # within the range: nothing to say
+])
+def test_a_level_clipped_beside_the_edge_is_warned_with_the_diameters_bias(levels, clipped):
+    import dataclasses
+
+    s = _pick("grains")
+    lv = tuple(v if v is not None else s.palette[i] for i, v in enumerate(levels))
+    scene = dataclasses.replace(s, levels=lv, noise=2.0)
+    frames, _ = render_drop(scene)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        r = track_frames(frames, TrackOptions(fps=scene.fps))
+    said = [w for w in r.warnings if "full scale" in w]
+    share = r.meta["edge_clipped_share"]
+    scale_err = r.meta["m_per_px"] / scene.m_per_px - 1
+    if clipped is None:
+        assert not said and max(share.values()) < 0.05
+        assert abs(scale_err) < 0.001
+        return
+    assert share[clipped] > 0.9
+    assert len(said) == 1 and f"just {clipped} the projectile's edge" in said[0]
+    # what the warning says happens does: the diameter in px reads small where the
+    # surroundings clip (the scale, m per px, large), large where the projectile does
+    if clipped == "outside":
+        assert "reads small" in said[0] and scale_err > 0.001
+    else:
+        assert "reads large" in said[0] and scale_err < -0.001
