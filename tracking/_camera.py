@@ -126,9 +126,20 @@ def open_cine(path) -> CameraFile:
     except Exception as exc:  # noqa: BLE001 - any reader failure is a damaged header
         raise InputError(f"{path}: the CINE header cannot be read ({type(exc).__name__}); the "
                          "file is truncated or damaged. Copy the recording again.") from None
+    if cine.compression == 2:
+        # CC_UNINT: the colour sensor's own mosaic, one colour a pixel, not yet interpolated
+        # (often packed at 10 bits through the camera's curve): neither pims nor this reader
+        # decodes it
+        packed = int(cine.bitmapinfo_dict.get("bi_compression", 0))
+        raise InputError(
+            f"{path}: the CINE file holds a colour sensor's raw frames (uninterpolated, "
+            f"compression 2{', packed' if packed else ''}, {bits} bits), which this reader "
+            "does not decode; save the recording from the camera software as an "
+            "interpolated (colour or grey) CINE, or export it as 16-bit TIFF frames.")
     if cine.compression != 0:
-        raise InputError(f"{path}: the CINE file is compressed (compression {cine.compression});"
-                         " save it uncompressed from the camera software.")
+        raise InputError(f"{path}: the CINE file holds JPEG-compressed frames (compression "
+                         f"{cine.compression}), which this reader does not decode; save it "
+                         "uncompressed from the camera software, or export 16-bit TIFF frames.")
     if len(locations) != n or n < 1 or min(w, h) < 1 or not fps > 0:
         raise InputError(f"{path}: the header says {n} frames of {w}x{h} px at {fps:g} fps but "
                          f"lists {len(locations)} images; the file is truncated or damaged.")
