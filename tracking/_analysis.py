@@ -135,6 +135,7 @@ def analyse(tracker, source, opts, fps, fps_source, name, warn):
         "surface_tilt_deg": float(surf.tilt_deg),
         "surface_confidence": float(surf.confidence),
         "surface_found": surf.describe(),
+        "surface_threshold_spread_px": float(surf.threshold_spread_px),
         "roi": list(opts.roi) if opts.roi else None,
         "polarity": {-1: "dark", 1: "bright", 0: "unknown"}[tracker.seen_sign],
         # the share of the frame interval the shutter is open, from the free fall's motion
@@ -229,7 +230,11 @@ def analyse(tracker, source, opts, fps, fps_source, name, warn):
     # half-level crossing of a grain edge: about 0.5 px on rendered footage)
     surf_sampling = surf.roughness_px / math.sqrt(
         max(surf.n_columns / max(surf.correlation_columns, 1.0), 1.0)) if surf.n_columns else 0.0
-    surf_err = math.hypot(surf_sampling, 0.5) if surf.n_columns else 0.0
+    # and, where the surface was found again with half the threshold (a grain kind near
+    # it) and the two searches disagree, their distance: compression's ripples above the
+    # grains may be what the lower one found
+    surf_err = math.hypot(surf_sampling, 0.5, surf.threshold_spread_px) if surf.n_columns \
+        else 0.0
     ff = fit_free_fall(frames[fit_rows], bottom[fit_rows], surface_y_px=surface_v,
                        surface_err_px=surf_err, guard_px=guard)
     if not ff:
@@ -357,9 +362,15 @@ def analyse(tracker, source, opts, fps, fps_source, name, warn):
                     "on a few directions and can be off by a few tenths of a pixel (up to "
                     "about one where under a tenth of it does) without scattering")
     if not checks["v0"]["passed"]:
+        spread = surf.threshold_spread_px
         surface_said = (f"mostly the surface row's {surf_err:.2f} px (a slow drop reaches "
                         "the bed slowly, so the row's error moves the impact, and v0, the "
-                        "more); --surface-y-px, if it is known better, narrows it"
+                        "more" + (f"; the row found with half the threshold, which a grain "
+                                  f"kind near it calls for, lies {spread:.2f} px from the one "
+                                  "found with the whole, and on a compressed frame its "
+                                  "ripples above the grains cross the lower one"
+                                  if spread > 0.25 else "")
+                        + "); --surface-y-px, if it is known better, narrows it"
                         if v0_surface_err > 0.5 * v0_err else
                         "mostly the free fall's fit: film more of the fall")
         warn.append(f"{name}: v0 = {v0:.4f} +- {v0_err:.4f} m/s, an uncertainty of "

@@ -54,6 +54,11 @@ class Surface:
         Share of the columns whose first grain differs from the backdrop by
         under 1.5 times the threshold (a grain kind near it: see
         :func:`find_surface`).
+    threshold_spread_px : float
+        Where the surface was found again with half the threshold because a
+        grain kind lies near it (:func:`find_surface`): how far the two
+        searches' rows lie apart, px (0 otherwise). Neither is known to be the
+        bed's: compression's ripples above the grains cross the lower threshold.
     correlation_columns : float
         Columns over which neighbouring tops are alike (the integrated
         autocorrelation time of their residuals about the line, at least 1):
@@ -74,6 +79,7 @@ class Surface:
     noise: float = float("nan")
     threshold: float = float("nan")
     near_threshold: float = 0.0
+    threshold_spread_px: float = 0.0
     correlation_columns: float = 1.0
     reason: str = ""
 
@@ -148,10 +154,15 @@ def find_surface(frame, *, exclude_x=None, below_y=None, top_rows=None):
     if not s.ok:
         return s
     rel = _REL_THRESH
-    if low.ok and (s.near_threshold >= _NEAR_SHARE
-                   or (s.y_px - low.y_px > _HIDDEN_PX
-                       and low.roughness_px <= s.roughness_px)):
-        s, rel = low, 0.5 * _REL_THRESH
+    hidden = low.ok and s.y_px - low.y_px > _HIDDEN_PX and low.roughness_px <= s.roughness_px
+    near = low.ok and s.near_threshold >= _NEAR_SHARE and not hidden
+    if near or hidden:
+        # a kind near the threshold, seen in some columns only, or a whole layer missed;
+        # where only the former, the half threshold may instead have found compression's
+        # ripples above the grains (held-out seed 19052, JPEG at quality 59: 1.14 px high,
+        # the whole threshold's 0.01 px deep), and the two rows' distance is stated
+        spread = abs(s.y_px - low.y_px) if near else 0.0
+        s, rel = replace(low, threshold_spread_px=spread), 0.5 * _REL_THRESH
     h, w = frame.shape
     slope = math.tan(math.radians(s.tilt_deg))
     if abs(slope) * 0.5 * w <= _SHEAR_PX:
@@ -164,15 +175,19 @@ def find_surface(frame, *, exclude_x=None, below_y=None, top_rows=None):
                       cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
     if below_y is not None and exclude_x is not None:
         below_y = below_y - slope * (0.5 * (exclude_x[0] + exclude_x[1]) - s.x_mean_px)
-    (s2,) = _find_surface(level, exclude_x=exclude_x, below_y=below_y, top_rows=top_rows,
-                          rel_thresh=(rel,))
+    both = _find_surface(level, exclude_x=exclude_x, below_y=below_y, top_rows=top_rows,
+                         rel_thresh=(_REL_THRESH, 0.5 * _REL_THRESH))
+    s2 = both[0] if rel == _REL_THRESH else both[1]
     if not s2.ok:
         return s
+    # the two thresholds' distance on the level frame (on the tilted one both miss the high
+    # side's grains, by different amounts)
+    spread = abs(both[0].y_px - both[1].y_px) if near and both[0].ok else 0.0
     # back to the frame's rows: a top at row r of the sheared frame, column x, lies at
     # r + slope (x - x_mean) in the frame
     slope2 = math.tan(math.radians(s2.tilt_deg)) + slope
     return replace(s2, y_px=s2.y_px + slope * (s2.x_mean_px - s.x_mean_px),
-                   tilt_deg=math.degrees(math.atan(slope2)))
+                   tilt_deg=math.degrees(math.atan(slope2)), threshold_spread_px=spread)
 
 
 def _find_surface(frame, *, exclude_x=None, below_y=None, top_rows=None,

@@ -554,3 +554,31 @@ def test_area_radius_of_noisy_compressed_blurred_disks(seed):
         errs.append(float(np.mean(e)))
         assert abs(errs[-1]) < 0.05, (r, a, b, noise, q, length, errs[-1])
     assert np.sqrt(np.mean(np.square(errs))) < 0.025
+
+
+@pytest.mark.parametrize("seed, category", [(19052, "defects"), (22, "defects"),
+                                            (219, "illumination"), (31, "grains")])
+def test_surface_found_with_half_the_threshold_states_how_far_the_whole_one_lies(seed,
+                                                                                 category):
+    """Draws of the robustness benchmark whose first frame has a grain kind near the
+    threshold, so that the surface is found again with half of it. On a compressed frame
+    the lower threshold also finds the ripples above the grains: held-out seed 19052
+    (JPEG q59) 1.14 px high, seed 22 (q72) 0.54 px high, where the whole threshold's rows
+    are 0.01 and 0.27 px deep; that was written unflagged with v0 0.68% off. Which search
+    is right cannot be told from the frame, so their distance joins the row's stated
+    error (with the definition's 0.5 px), and it covers the error; on uncompressed frames
+    the two agree better and the lower is right (seeds 219 and 31: within 0.05 px)."""
+    import dataclasses
+
+    from tracking.artificial import random_scene
+
+    scene = dataclasses.replace(random_scene(seed, category), n_frames=1)
+    frames, truth = render_drop(scene)
+    s = find_surface(frames[0].astype(np.float32))
+    err = s.y_px - truth.attrs["surface_y_px"]
+    assert s.threshold_spread_px > 0.1
+    assert abs(err) <= np.hypot(0.5, s.threshold_spread_px)
+    if scene.jpeg_quality is not None:
+        assert err < -0.5  # the ripples' bias this is about is still there
+    else:
+        assert abs(err) < 0.1
