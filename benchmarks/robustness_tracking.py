@@ -25,12 +25,14 @@ Each draw ends in one of four outcomes:
   > 1% off, impact > 3 tolerances off).
 
     .venv/bin/python benchmarks/robustness_tracking.py --draws 300 [--simulated 10]
-        [--out robustness.csv] [--seed0 0] [--workers 2] [--frames N]
+        [--out robustness.csv] [--seed0 0] [--workers 2] [--frames N] [--overexpose]
 
 A clip ends 20 ms after the projectile stops, at most 500 frames. ``--frames N``
 records every analytic draw on to N frames (the camera left recording: the
 projectile at rest in the bed for the rest of the clip; at 8 bits where the draw
-has 12, to keep the rendered clip in memory).
+has 12, to keep the rendered clip in memory). ``--overexpose`` films every analytic
+draw with too much light: its grey levels times a gain of 1.2-3, clipped at the
+sensor's full scale (the edge's pixels beyond it read it; the tracker warns).
 """
 
 from __future__ import annotations
@@ -93,11 +95,17 @@ def judge(result, truth_xy, in_view, *, v0, impact_frame, m_per_px, fps, target)
     return out
 
 
-def run_scene(seed, category, frames=None):
+def run_scene(seed, category, frames=None, overexpose=False):
     scene = random_scene(seed, category)
     if frames:
         # the same draw, the camera left recording
         scene = replace(scene, n_frames=max(frames, scene.n_frames), bit_depth=8)
+    if overexpose:
+        # the same draw filmed with too much light or gain: every level times 1.2-3, those
+        # beyond the sensor's full scale clipped (drawn apart, so the rest of the draw stands)
+        gain = float(np.random.default_rng([seed, 31]).uniform(1.2, 3.0))
+        scene = replace(scene, levels=tuple(gain * v for v in scene.palette),
+                        marker_level=gain * scene.marker_level)
     frames, truth = render_drop(scene)
     a = truth.attrs
     kw = {"surface_y_px": a["surface_y_px"]} if not scene.grains else {}
@@ -218,6 +226,9 @@ def main(argv=None):
     p.add_argument("--workers", type=int, default=1, help="draws rendered and tracked at once")
     p.add_argument("--frames", type=int, default=None,
                    help="every analytic draw a clip of this many frames (long recordings)")
+    p.add_argument("--overexpose", action="store_true",
+                   help="every analytic draw with its levels times a gain of 1.2-3, clipped "
+                        "at the sensor's full scale (a back light or gain too strong)")
     p.add_argument("--table-from", metavar="CSV", help="print the table of a run's rows "
                    "(also of a run stopped early) and exit")
     args = p.parse_args(argv)
@@ -232,11 +243,11 @@ def main(argv=None):
         for j in range(args.simulated):
             r = run_simulated(args.seed0 + j, Path(work))
             _keep(r, rows, args.out, f"sim {j + 1:3d}:")
-    jobs = [(args.seed0 + i, args.category or CATEGORIES[i % len(CATEGORIES)], args.frames)
-            for i in range(args.draws)]
+    jobs = [(args.seed0 + i, args.category or CATEGORIES[i % len(CATEGORIES)], args.frames,
+             args.overexpose) for i in range(args.draws)]
     pool = ProcessPoolExecutor(args.workers) if args.workers > 1 else None
     done = pool.map(_draw, jobs) if pool else map(_draw, jobs)
-    for i, ((seed, cat, _), (scene, r)) in enumerate(zip(jobs, done)):
+    for i, ((seed, cat, *_), (scene, r)) in enumerate(zip(jobs, done)):
         r.update(category=cat, seed=seed, width=scene.width_px, height=scene.height_px,
                  px_per_cm=scene.px_per_cm, fps=scene.fps, v0=scene.v0_m_s,
                  rotation=scene.rotation_deg, marker=scene.marker, bits=scene.bit_depth)
