@@ -100,6 +100,11 @@ the full scale all round: the radius 0.09-0.36 px small whatever its size, 0.25-
 and 0.13-0.54% of 67 px, unflagged before this check; a real back-lit recording, 15 frames of
 a ball at 30,000 fps, has 92% of them at full scale)."""
 
+G_SCALE_ERR = 0.001
+"""Largest relative error of the free fall's g at which, where a clipped level biases the
+diameter (:data:`MAX_CLIPPED`), the scale that g = 9.81 m/s^2 gives is offered instead (on
+the rendered drops of that check it came within 0.01% of the truth)."""
+
 MAX_FAINT_SHARE = 0.1
 """Largest share of the frames after impact below :data:`MIN_EDGE_SHARE` that passes
 unflagged."""
@@ -170,19 +175,20 @@ def analyse(tracker, source, opts, fps, fps_source, name, warn):
     meta["edge_clipped_share"] = {"outside": float(clip_out), "inside": float(clip_in)}
     if max(clip_out, clip_in) > MAX_CLIPPED:
         out = clip_out >= clip_in
-        said = ("the scale from it" if scale.source == "diameter" else
-                "the depths (the bottom's row is the centre's plus the radius)")
+        then = ("and the scale from it with it (in rendered drops, the radius by 0.1-0.35 "
+                "px with the backdrop 1.2-3 times the full scale: 0.25-1.0% at 36 px, 1.4% at "
+                "13 px); give --px-per-cm from a ruler in the view (or the free fall's, where "
+                "offered), or film with the levels within the sensor's range"
+                if scale.source == "diameter" else
+                "; the scale is the one given, and the bottom's row is taken from its radius, "
+                "not from the image's")
         warn.append(f"{name}: in the free fall {100 * max(clip_out, clip_in):.0f}% of the "
                     f"levels just {'outside' if out else 'inside'} the projectile's edge read "
                     "the sensor's full scale or zero ("
                     + ("a backdrop that saturates it" if out else "a projectile beyond its "
                        "range") + "): the edge's pixels that would lie beyond the clipped level "
                     f"read it, so the disk's diameter ({2 * radius:.2f} px) reads "
-                    f"{'small' if out else 'large'}, and {said} with it (in rendered drops, "
-                    "the radius by 0.1-0.35 px with the backdrop 1.2-3 times the full "
-                    "scale: 0.25-1.0% at 36 px, 1.4% at 13 px); give "
-                    "--px-per-cm from a ruler in the view, or film with the levels within "
-                    "the sensor's range")
+                    f"{'small' if out else 'large'} {then}")
     if surf.n_columns and surf.roughness_px > ROUGH * radius:
         return pos, meta, None, (
             f"{name}: the bed's surface found in the first frame is too ragged to trust "
@@ -190,6 +196,10 @@ def analyse(tracker, source, opts, fps, fps_source, name, warn):
             "projectile's radius, where grains give about a grain's radius); a grain kind may be "
             "too close to the backdrop's grey. Pass --surface-y-px (or --roi around the impact)")
     mpp = scale.m_per_px
+    if max(clip_out, clip_in) > MAX_CLIPPED and scale.source == "px_per_cm":
+        # the bottom's row from the given scale's radius: the clipped edge's is biased (by
+        # 0.1-0.35 px on rendered drops; v0 0.2-0.35% off through the impact's instant)
+        radius = 0.5 * opts.diameter_m / mpp
     meta.update(m_per_px=mpp, m_per_px_err=scale.m_per_px_err, scale_source=scale.source,
                 diameter_px=scale.diameter_px, diameter_px_err=scale.diameter_px_err,
                 diameter_frames=scale.n_frames, diameter_m=opts.diameter_m,
@@ -251,6 +261,18 @@ def analyse(tracker, source, opts, fps, fps_source, name, warn):
     reason = _check_g(g_fit, g_err, fps, fps_source, opts, mpp)
     if reason:
         return pos, meta, None, f"{name}: {reason}"
+    if (max(clip_out, clip_in) > MAX_CLIPPED and scale.source == "diameter"
+            and g_err < G_SCALE_ERR * G_M_S2):
+        # the scale the clipped edge does not bias: g known, the rate trusted
+        ppc_g = 0.01 * g_fit / (mpp * G_M_S2)
+        rate = "the file's rate" if fps_source == "file" else "the rate given"
+        warn.append(f"{name}: with g = {G_M_S2} m/s^2 and {rate} ({fps:.6g} fps), the "
+                    f"free fall alone gives a scale of {ppc_g:.5g} px/cm, "
+                    f"{100 * (g_fit / G_M_S2 - 1):+.2f}% from the clipped diameter's "
+                    f"{0.01 / mpp:.5g} (to {100 * g_err / g_fit:.2f}%): where the fall is "
+                    "free (no drag, nothing rubbing on the cell's walls) and the rate right, "
+                    f"--px-per-cm {ppc_g:.5g} gives the trajectory a scale the clipping does "
+                    "not bias")
     if g_err > G_TOLERANCE * G_M_S2:
         warn.append(f"{name}: the free fall is too short to check the recording rate and the "
                     f"scale (g = {g_fit:.1f} +- {g_err:.1f} m/s^2); v0 and the impact take "

@@ -313,3 +313,36 @@ def test_a_level_clipped_beside_the_edge_is_warned_with_the_diameters_bias(level
         assert "reads small" in said[0] and scale_err > 0.001
     else:
         assert "reads large" in said[0] and scale_err < -0.001
+    # the scale from the free fall's g is offered only where g is measured to 0.1%: not on
+    # this short fall (60 ms at 6 px/cm)
+    assert r.meta["g_fit_err_m_s2"] > 1e-3 * 9.81
+    assert not any("free fall alone gives a scale" in w for w in r.warnings)
+
+
+def test_a_clipped_backdrop_gets_the_free_falls_scale_offered_and_it_holds():
+    """With the backdrop 1.6 times the full scale the diameter reads 0.59% small; with g =
+    9.81 m/s^2 and the rate known, the free fall (120 ms, g to 0.01%) gives the scale
+    within 0.005%. Given back as --px-per-cm, the bottom's row comes from its radius and v0
+    is nearer (what is left is the surface's: its grains' tops against the clipped backdrop
+    read deep alike)."""
+    import dataclasses
+
+    base = random_scene(3, "grains", max_frames=200)
+    scene = dataclasses.replace(base, levels=(400.0, 120.0, 170.0, 40.0), noise=2.0)
+    frames, _ = render_drop(scene)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        r = track_frames(frames, TrackOptions(fps=scene.fps))
+    assert r.meta["m_per_px"] / scene.m_per_px - 1 > 0.004
+    offer = [w for w in r.warnings if "free fall alone gives a scale" in w]
+    assert len(offer) == 1
+    ppc = float(offer[0].split("--px-per-cm ")[1].split()[0])
+    assert abs(ppc / scene.px_per_cm - 1) < 5e-4
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        r2 = track_frames(frames, TrackOptions(fps=scene.fps, px_per_cm=ppc))
+    again = [w for w in r2.warnings if "full scale" in w]
+    assert len(again) == 1 and "the scale is the one given" in again[0]
+    assert not any("free fall alone" in w for w in r2.warnings)
+    v0_err = abs(r.meta["v0_m_s"] / scene.v0_m_s - 1)
+    assert abs(r2.meta["v0_m_s"] / scene.v0_m_s - 1) < 0.5 * v0_err
