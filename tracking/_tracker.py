@@ -40,6 +40,7 @@ _FOUND = ("ok", "edge", "low_contrast")
 # without a measure hold the radius the refinement was given, so the measured radius
 # moves to the disk's own as the frames follow one another
 _CLEAN_CONTRAST = 0.9
+_CLIP_FRAMES = 30  # clean frames whose clipped levels beside the edge are all measured
 # share of the edge with contrast in a frame of the free fall the blur is measured from
 _BLUR_CONTRAST = 0.5
 _MEASURED_Y = 0.15  # share of a whole edge's hold on the row that places a cut disk
@@ -248,7 +249,9 @@ class _Tracker:
             self._measure_blur(k, frame, ref)
         if flag == "ok" and ref.contrast_frac > _CLEAN_CONTRAST and clear:
             self.clean_radii.append(ref.radius)
-            self.clipped.append(clipped_share(frame, ref.x, ref.y, ref.radius))
+            if len(self.clean_radii) <= _CLIP_FRAMES or len(self.clean_radii) % 10 == 0:
+                # (0.2 ms a frame: the first frames, then every tenth, are enough for a median)
+                self.clipped.append(clipped_share(frame, ref.x, ref.y, ref.radius))
             if len(self.clean_radii) >= 3:
                 # the radius the refinement holds the edge to: the image's own, also where
                 # the scale is given (a given scale is good to a percent, the image's
