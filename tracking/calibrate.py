@@ -147,7 +147,12 @@ def find_surface(frame, *, exclude_x=None, below_y=None, top_rows=None):
     four of twelve test beds, at 23.8 px/cm): where half the threshold finds the
     surface higher by more than :data:`_HIDDEN_PX`, no rougher, that one is kept
     (on compressed frames it is at most 1.6 px higher, its ripples counted in
-    some columns).
+    some columns). Where the share alone decides, the lower threshold may
+    instead have found compression's ripples above the grains (held-out seed
+    19052, JPEG at quality 59: 1.14 px high, where the whole threshold's row was
+    0.01 px deep), and which is right cannot be told from the frame: the two
+    rows' distance is returned as ``threshold_spread_px``, which the tracking
+    adds to the row's stated error.
     """
     kw = dict(exclude_x=exclude_x, below_y=below_y, top_rows=top_rows)
     s, low = _find_surface(frame, **kw, rel_thresh=(_REL_THRESH, 0.5 * _REL_THRESH))
