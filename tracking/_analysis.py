@@ -258,7 +258,8 @@ def analyse(tracker, source, opts, fps, fps_source, name, warn):
     g_fit = g_px * mpp * fps**2
     g_err = ff.g_px_per_frame2_err * mpp * fps**2
     meta.update(g_fit_m_s2=g_fit, g_fit_err_m_s2=g_err)
-    reason = _check_g(g_fit, g_err, fps, fps_source, opts, mpp)
+    reason = _check_g(g_fit, g_err, fps, fps_source, opts, mpp,
+                      clipped=max(clip_out, clip_in) > MAX_CLIPPED)
     if reason:
         return pos, meta, None, f"{name}: {reason}"
     if (max(clip_out, clip_in) > MAX_CLIPPED and scale.source == "diameter"
@@ -522,8 +523,11 @@ def _never_found(tracker, opts, name, n):
             "it with --start-frame N --start-xy X,Y")
 
 
-def _check_g(g_fit, g_err, fps, fps_source, opts, mpp):
-    """The reason the free fall's g rules the run out, or ''."""
+def _check_g(g_fit, g_err, fps, fps_source, opts, mpp, clipped=False):
+    """The reason the free fall's g rules the run out, or ''. ``clipped``: a level beside
+    the projectile's edge is clipped (:data:`MAX_CLIPPED`), whose bias differs between the
+    disk's sides where the light changes along the path, and bends it (overexposed draw
+    22035: 0.05 px over a 24 ms fall, g 9% low)."""
     off = abs(g_fit / G_M_S2 - 1)
     if g_fit > 0 and (off <= G_TOLERANCE or abs(g_fit - G_M_S2) <= 3 * g_err):
         return ""
@@ -536,10 +540,12 @@ def _check_g(g_fit, g_err, fps, fps_source, opts, mpp):
                 "no trajectory was written")
     right = fps * math.sqrt(G_M_S2 / g_fit)
     rate = f"--fps {fps:g}" if fps_source == "option" else f"the file's {fps:g} fps"
+    clip = (", or the clipping the warning names: where the light changes along the path "
+            "it moves the clipped edge's centre too, and bends a short fall" if clipped else "")
     return (f"the free fall gives g = {g_fit:.2f} +- {g_err:.2f} m/s^2 at {rate}, "
             f"{100 * (g_fit / G_M_S2 - 1):+.0f}% from {G_M_S2}; a recording rate of "
-            f"{right:.4g} fps would give {G_M_S2}: check --fps (or {scale}); no trajectory "
-            "was written")
+            f"{right:.4g} fps would give {G_M_S2}: check --fps (or {scale}{clip}); no "
+            "trajectory was written")
 
 
 def _scatter(frames, x, y, use, window=9):

@@ -346,3 +346,24 @@ def test_a_clipped_backdrop_gets_the_free_falls_scale_offered_and_it_holds():
     assert not any("free fall alone" in w for w in r2.warnings)
     v0_err = abs(r.meta["v0_m_s"] / scene.v0_m_s - 1)
     assert abs(r2.meta["v0_m_s"] / scene.v0_m_s - 1) < 0.5 * v0_err
+
+
+def test_a_stop_on_g_names_the_clipping_too_where_a_level_clips():
+    """The overexposed benchmark's draw 22035 (levels times 1.76: a bright projectile
+    clipped to white, a light gradient, 24 ms of free fall at 10 px/cm): the clipped
+    edge's bias differs between the disk's sides as the light changes along the path,
+    the path bends by 0.05 px, and the free fall's g comes out 9% low. The run stops on g
+    (which a wrong rate would explain); the reason names the clipping as well."""
+    import dataclasses
+
+    base = random_scene(22035, "geometry")
+    gain = float(np.random.default_rng([22035, 31]).uniform(1.2, 3.0))
+    scene = dataclasses.replace(base, levels=tuple(gain * v for v in base.palette),
+                                marker_level=gain * base.marker_level)
+    frames, _ = render_drop(scene)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        r = track_frames(frames, TrackOptions(fps=scene.fps))
+    assert not r.ok and "check --fps" in r.reason
+    assert "or the clipping the warning names" in r.reason
+    assert any("full scale" in w for w in r.warnings)
