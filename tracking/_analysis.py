@@ -173,7 +173,8 @@ def analyse(tracker, source, opts, fps, fps_source, name, warn):
     radius = scale.diameter_px / 2 if np.isfinite(scale.diameter_px) else tracker.radius
     clip_out, clip_in = (np.median(tracker.clipped, axis=0) if tracker.clipped else (0.0, 0.0))
     meta["edge_clipped_share"] = {"outside": float(clip_out), "inside": float(clip_in)}
-    if max(clip_out, clip_in) > MAX_CLIPPED:
+    clipped = max(clip_out, clip_in) > MAX_CLIPPED
+    if clipped:
         out = clip_out >= clip_in
         then = ("and the scale from it with it (in rendered drops, the radius by 0.1-0.35 "
                 "px with the backdrop 1.2-3 times the full scale: 0.25-1.0% at 36 px, 1.4% at "
@@ -196,7 +197,7 @@ def analyse(tracker, source, opts, fps, fps_source, name, warn):
             "projectile's radius, where grains give about a grain's radius); a grain kind may be "
             "too close to the backdrop's grey. Pass --surface-y-px (or --roi around the impact)")
     mpp = scale.m_per_px
-    if max(clip_out, clip_in) > MAX_CLIPPED and scale.source == "px_per_cm":
+    if clipped and scale.source == "px_per_cm":
         # the bottom's row from the given scale's radius: the clipped edge's is biased (by
         # 0.1-0.35 px on rendered drops; v0 0.2-0.35% off through the impact's instant)
         radius = 0.5 * opts.diameter_m / mpp
@@ -259,10 +260,10 @@ def analyse(tracker, source, opts, fps, fps_source, name, warn):
     g_err = ff.g_px_per_frame2_err * mpp * fps**2
     meta.update(g_fit_m_s2=g_fit, g_fit_err_m_s2=g_err)
     reason = _check_g(g_fit, g_err, fps, fps_source, opts, mpp,
-                      clipped=max(clip_out, clip_in) > MAX_CLIPPED)
+                      clipped=clipped)
     if reason:
         return pos, meta, None, f"{name}: {reason}"
-    if (max(clip_out, clip_in) > MAX_CLIPPED and scale.source == "diameter"
+    if (clipped and scale.source == "diameter"
             and g_err < G_SCALE_ERR * G_M_S2):
         # the scale the clipped edge does not bias: g known, the rate trusted
         ppc_g = 0.01 * g_fit / (mpp * G_M_S2)

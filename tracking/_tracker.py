@@ -631,8 +631,8 @@ def _parabola(t0, t1, f0, f1, f2, t):
     return f2 + b * t + a * t * t, b + 2 * a * t
 
 
-_RING_COS, _RING_SIN = np.cos(np.linspace(0, 2 * np.pi, 96, endpoint=False)), np.sin(
-    np.linspace(0, 2 * np.pi, 96, endpoint=False))
+_RING_ANGLES = np.linspace(0, 2 * np.pi, 96, endpoint=False)
+_RING_COS, _RING_SIN = np.cos(_RING_ANGLES), np.sin(_RING_ANGLES)
 # the levels a frame's pixels cannot go beyond (frames are on the 8-bit scale, whatever
 # the depth: 4095 of 12 bits reads 255), less what the depth's rounding leaves
 _FULL_SCALE, _ZERO = 255.0 - 1e-3, 1e-3
