@@ -4,12 +4,19 @@ Every verb names the public function it calls and the options of
 :data:`granimpact.options.VOCABULARY` it takes; the defaults are the
 function's. Each ends with one line saying what it did and where it wrote
 (a JSON line instead with ``--json``).
+
+A verb's name and texts are plain strings (:data:`VERBS`); its arguments,
+whose defaults come from the functions' signatures, are added by its
+``populate`` only when it is the verb run, so ``granimpact --help`` and each
+verb import only what they use.
 """
 
 from __future__ import annotations
 
 import json
 import sys
+from collections.abc import Callable
+from dataclasses import dataclass
 
 from granimpact.errors import InputError
 from granimpact.options import Parser, add_options, keywords
@@ -24,8 +31,15 @@ def _done(args, sentence: str, record: dict) -> int:
     return 0
 
 
-def _verb(sub, name: str, *, help: str, description: str) -> Parser:
-    return sub.add_parser(name, help=help, description=description, allow_abbrev=False)
+@dataclass(frozen=True)
+class Verb:
+    """One verb: its name, its line in ``granimpact --help``, its page's description,
+    and ``populate(parser)``, which imports what the verb calls and adds its arguments."""
+
+    name: str
+    help: str
+    description: str
+    populate: Callable[[Parser], None]
 
 
 # ------------------------------------------------------------------ track
@@ -61,18 +75,9 @@ def _track(args) -> int:
                  {"out": args.out, "files": files})
 
 
-def _register_track(sub) -> None:
+def _args_track(p) -> None:
     import tracking
 
-    p = _verb(sub, "track", help="track the projectile in high-speed footage",
-              description="Track the projectile in each VIDEO (a Photron .mraw/.cih/.cihx or "
-                          "Phantom .cine file, an AVI, MP4 or MOV, a folder of numbered "
-                          "TIFF/PNG frames or a TIFF stack) and write OUT/<stem>.csv and "
-                          "OUT/<stem>.json: y(t) of the projectile's bottom below the initial "
-                          "bed surface along gravity, t = 0 at impact, v0 and the fitted g. "
-                          "A trajectory that fails its checks is not written: the positions, "
-                          "the reason and a picture of the failing frames are, and the "
-                          "status is 2.")
     p.add_argument("videos", nargs="+", metavar="VIDEO",
                    help="camera files, videos or frame folders")
     targets = (tracking.track_videos, tracking.TrackOptions)
@@ -128,13 +133,10 @@ def _bench(args) -> int:
                  r)
 
 
-def _register_simulate(sub) -> None:
+def _args_simulate(p) -> None:
     import simulate
     from granimpact import calibration
 
-    p = _verb(sub, "simulate", help="run the paper's MD model for one drop",
-              description="Drop the projectile into a prepared bed and record the run folder "
-                          "(trajectory, snapshots, projectile contacts).")
     add_options(p, simulate.run_drop, "--v0", "--out", "--preset", "--duration", "--dt",
                 "--seed", "--snapshots", "--contact-windows", "--record-interval",
                 "--damping", "--tangential", "--v0-at", "--bed", "--frames", "--no-progress",
@@ -147,24 +149,28 @@ def _register_simulate(sub) -> None:
                       "preset)")
     p.set_defaults(func=_simulate)
 
-    p = _verb(sub, "footage", help="film a simulated run as a high-speed camera would",
-              description="Render a run recorded with --frames as a video the tracker reads, "
-                          "with the true path in a JSON sidecar.")
+
+def _args_footage(p) -> None:
+    import simulate
+
     p.add_argument("run", help="run folder (simulated with --frames)")
     add_options(p, simulate.render_footage, "--out", "--px-per-cm", "--pre-impact", "--width",
                 "--height", "--overwrite", "--no-progress", "--json",
                 helps={"--out": "video to write (.avi), with the true path in <out>.json"})
     p.set_defaults(func=_footage)
 
-    p = _verb(sub, "bed", help="prepare (or take from the cache) a settled bed",
-              description="Place grains loosely and settle them under gravity to rest; "
-                          "cached by their parameters.")
+
+def _args_bed(p) -> None:
+    import simulate
+
     add_options(p, simulate.prepare_preset_bed, "--preset", "--seed", "--out", "--no-progress",
                 "--json", helps={"--out": "also write the bed to this .npz"})
     p.set_defaults(func=_bed)
 
-    p = _verb(sub, "bench", help="time the simulator on a preset's bed",
-              description="Run the bed with a moving projectile; report ns per particle-step.")
+
+def _args_bench(p) -> None:
+    import simulate
+
     add_options(p, simulate.bench, "--steps", "--preset", "--threads", "--grains", "--v0",
                 "--json")
     p.set_defaults(func=_bench)
@@ -205,14 +211,9 @@ def _report(args) -> int:
     return _done(args, f"wrote {page} (open it in a browser)", {"out": str(page)})
 
 
-def _register_compare(sub) -> None:
+def _args_compare(p) -> None:
     import compare
-    from granimpact import pipeline
 
-    p = _verb(sub, "compare", help="fit what the paper fits, for trajectories and runs",
-              description="Fit regimes, constant deceleration, alpha, stopping times, the drag "
-                          "spectrum, force laws and force distributions; write summary.json, "
-                          "runs.csv and the paper's figures.")
     p.add_argument("inputs", nargs="+", metavar="TRAJ_OR_RUN",
                    help="trajectory CSVs (with their JSON sidecars), a lab's own tables of t "
                         "and y, and simulation run folders")
@@ -223,11 +224,11 @@ def _register_compare(sub) -> None:
                 lists=("--v0",), helps=_OWN_HELPS)
     p.set_defaults(func=_compare)
 
-    p = _verb(sub, "report", help="write a self-contained HTML report: experiment against "
-                                  "simulation and the paper",
-              description="Analyse experiments (and simulations), then write OUT/index.html "
-                          "with the figures embedded, the table against the paper's numbers "
-                          "and every fit.")
+
+def _args_report(p) -> None:
+    import compare
+    from granimpact import pipeline
+
     p.add_argument("experiments", nargs="+", metavar="EXPERIMENT",
                    help="trajectory CSVs of the experiments, or a lab's own tables of t and y "
                         "(or run folders)")
@@ -248,12 +249,9 @@ def _plot(args) -> int:
     return _done(args, f"wrote {path}", {"out": str(path)})
 
 
-def _register_plot(sub) -> None:
+def _args_plot(p) -> None:
     import compare
 
-    p = _verb(sub, "plot", help="draw y(t), v(t), a(t) of trajectories or runs",
-              description="A quick look at the data, no fits: y(t), v(t) and a(t) of every "
-                          "input on the common clock, into one PNG, PDF or SVG.")
     p.add_argument("inputs", nargs="+", metavar="TRAJ_OR_RUN",
                    help="trajectory CSVs (with their JSON sidecars), a lab's own tables of t "
                         "and y, and simulation run folders")
@@ -273,12 +271,9 @@ def _demo(args) -> int:
     return _done(args, f"demo done in {manifest['wall_s']:.0f} s: open {page}", manifest)
 
 
-def _register_demo(sub) -> None:
+def _args_demo(p) -> None:
     from granimpact import pipeline
 
-    p = _verb(sub, "demo", help="run the main job on the bundled sample",
-              description="Track the sample video, simulate the matching impact, fit both and "
-                          "write the report.")
     add_options(p, pipeline.demo, "--out", "--preset", "--duration", "--no-progress", "--json",
                 helps={"--out": "folder for track/, report/ and manifest.json",
                        "--duration": "simulated time after impact, s (0.2 s: into the "
@@ -317,16 +312,9 @@ def _reproduce(args) -> int:
                        "runs.csv beside it", {"out": str(page)})
 
 
-def _register_sweep(sub) -> None:
+def _args_sweep(p) -> None:
     from granimpact import calibration, sweep
 
-    p = _verb(sub, "sweep", help="run an ensemble: every (v0, seed) an independent drop",
-              description="Run every impact speed on --runs beds (seeds --seed, --seed + 1, "
-                          "...), each run in its own folder OUT/runs/<v0>-<seed>-<key> keyed "
-                          "by everything that determines it, with the manifest "
-                          "OUT/sweep.json. Locally on this machine's cores, or on a Dask "
-                          "cluster (--scheduler). Killed and started again, it keeps and "
-                          "skips its finished runs.")
     add_options(p, sweep.sweep, "--v0", "--runs", "--out", "--profile", "--preset",
                 "--duration", "--dt", "--seed", "--snapshots", "--force-new", "--no-progress",
                 "--json", required=("--out",), lists=("--v0",),
@@ -342,12 +330,10 @@ def _register_sweep(sub) -> None:
     add_options(p, sweep.sweep, "--scheduler", "--workers", "--threads", group="where it runs")
     p.set_defaults(func=_sweep)
 
-    p = _verb(sub, "reproduce", help="the paper's table from a sweep: alpha, stopping time, "
-                                     "beta, mean force, P(F), F*",
-              description="Analyse every run of a sweep and write OUT/index.html: the "
-                          "paper's table beside the sweep's numbers, each with its "
-                          "uncertainty and number of runs, and every run's alpha. With --run, "
-                          "make the profile's sweep first (in OUT/sweep).")
+
+def _args_reproduce(p) -> None:
+    from granimpact import sweep
+
     p.add_argument("sweep_dir", nargs="?", metavar="SWEEP_DIR",
                    help="a sweep folder (granimpact sweep --out); not with --run")
     add_options(p, sweep.reproduce, "--out", "--run", "--profile", "--scheduler", "--workers",
@@ -397,17 +383,9 @@ def _predict(args) -> int:
                  {"out": args.out, **{k: r[k] for k in ("drops", "alpha_s_per_cm")}})
 
 
-def _register_calibrate(sub) -> None:
+def _args_calibrate(p) -> None:
     from granimpact import calibration
 
-    p = _verb(sub, "calibrate", help="fit contact parameters to one tracked drop",
-              description="Fit --params of the contact law so that the simulated drop at "
-                          "the tracked v0 matches the tracked y(t) and v(t) over --window: "
-                          "Optuna's TPE sampler asks --batch trials at a time, each --seeds "
-                          "keyed runs on the same beds, run on Dask. Writes "
-                          "OUT/calibration.json (best values, uncertainties, noise, every "
-                          "trial), OUT/index.html and OUT/figures/; run again, it reuses its "
-                          "finished trials and runs.")
     p.add_argument("tracked", metavar="TRACKED.csv", help="a tracked trajectory (its sidecar "
                    "holds v0), or a lab's own table of t and y")
     add_options(p, calibration.calibrate, "--out", "--params", "--bounds", "--budget",
@@ -427,13 +405,10 @@ def _register_calibrate(sub) -> None:
                 group="where it runs")
     p.set_defaults(func=_calibrate)
 
-    p = _verb(sub, "predict", help="simulate other drops with calibrated parameters and "
-                                   "compare them with their footage",
-              description="Simulate each tracked drop at its own v0 with the calibration's "
-                          "parameters, bed and seeds; write OUT/prediction.json (loss and "
-                          "residuals per drop, alpha of experiment and prediction), "
-                          "OUT/residuals.csv, OUT/figures/ and the compare report "
-                          "OUT/report/index.html. A calibration from another bed is refused.")
+
+def _args_predict(p) -> None:
+    from granimpact import calibration
+
     p.add_argument("calibration", metavar="CALIBRATION.json", help="granimpact calibrate's "
                    "calibration.json")
     p.add_argument("tracked", nargs="+", metavar="TRACKED.csv", help="tracked trajectories "
@@ -453,7 +428,88 @@ def _register_calibrate(sub) -> None:
     p.set_defaults(func=_predict)
 
 
-REGISTER = (_register_simulate, _register_track, _register_compare, _register_plot,
-            _register_sweep, _register_calibrate,
-            _register_demo)
-"""Each adds its verbs to the subparsers, in help order."""
+VERBS = (
+    Verb("simulate",
+        help="run the paper's MD model for one drop",
+        description="Drop the projectile into a prepared bed and record the run folder "
+                    "(trajectory, snapshots, projectile contacts).",
+        populate=_args_simulate),
+    Verb("footage",
+        help="film a simulated run as a high-speed camera would",
+        description="Render a run recorded with --frames as a video the tracker reads, with the "
+                    "true path in a JSON sidecar.",
+        populate=_args_footage),
+    Verb("bed",
+        help="prepare (or take from the cache) a settled bed",
+        description="Place grains loosely and settle them under gravity to rest; cached by their "
+                    "parameters.",
+        populate=_args_bed),
+    Verb("bench",
+        help="time the simulator on a preset's bed",
+        description="Run the bed with a moving projectile; report ns per particle-step.",
+        populate=_args_bench),
+    Verb("track",
+        help="track the projectile in high-speed footage",
+        description="Track the projectile in each VIDEO (a Photron .mraw/.cih/.cihx or Phantom "
+                    ".cine file, an AVI, MP4 or MOV, a folder of numbered TIFF/PNG frames or a "
+                    "TIFF stack) and write OUT/<stem>.csv and OUT/<stem>.json: y(t) of the "
+                    "projectile's bottom below the initial bed surface along gravity, t = 0 at "
+                    "impact, v0 and the fitted g. A trajectory that fails its checks is not "
+                    "written: the positions, the reason and a picture of the failing frames are, "
+                    "and the status is 2.",
+        populate=_args_track),
+    Verb("compare",
+        help="fit what the paper fits, for trajectories and runs",
+        description="Fit regimes, constant deceleration, alpha, stopping times, the drag spectrum,"
+                    " force laws and force distributions; write summary.json, runs.csv and the "
+                    "paper's figures.",
+        populate=_args_compare),
+    Verb("report",
+        help="write a self-contained HTML report: experiment against simulation and the paper",
+        description="Analyse experiments (and simulations), then write OUT/index.html with the "
+                    "figures embedded, the table against the paper's numbers and every fit.",
+        populate=_args_report),
+    Verb("plot",
+        help="draw y(t), v(t), a(t) of trajectories or runs",
+        description="A quick look at the data, no fits: y(t), v(t) and a(t) of every input on the "
+                    "common clock, into one PNG, PDF or SVG.",
+        populate=_args_plot),
+    Verb("sweep",
+        help="run an ensemble: every (v0, seed) an independent drop",
+        description="Run every impact speed on --runs beds (seeds --seed, --seed + 1, ...), each "
+                    "run in its own folder OUT/runs/<v0>-<seed>-<key> keyed by everything that "
+                    "determines it, with the manifest OUT/sweep.json. Locally on this machine's "
+                    "cores, or on a Dask cluster (--scheduler). Killed and started again, it keeps"
+                    " and skips its finished runs.",
+        populate=_args_sweep),
+    Verb("reproduce",
+        help="the paper's table from a sweep: alpha, stopping time, beta, mean force, P(F), F*",
+        description="Analyse every run of a sweep and write OUT/index.html: the paper's table "
+                    "beside the sweep's numbers, each with its uncertainty and number of runs, and"
+                    " every run's alpha. With --run, make the profile's sweep first (in "
+                    "OUT/sweep).",
+        populate=_args_reproduce),
+    Verb("calibrate",
+        help="fit contact parameters to one tracked drop",
+        description="Fit --params of the contact law so that the simulated drop at the tracked v0 "
+                    "matches the tracked y(t) and v(t) over --window: Optuna's TPE sampler asks "
+                    "--batch trials at a time, each --seeds keyed runs on the same beds, run on "
+                    "Dask. Writes OUT/calibration.json (best values, uncertainties, noise, every "
+                    "trial), OUT/index.html and OUT/figures/; run again, it reuses its finished "
+                    "trials and runs.",
+        populate=_args_calibrate),
+    Verb("predict",
+        help="simulate other drops with calibrated parameters and compare them with their footage",
+        description="Simulate each tracked drop at its own v0 with the calibration's parameters, "
+                    "bed and seeds; write OUT/prediction.json (loss and residuals per drop, alpha "
+                    "of experiment and prediction), OUT/residuals.csv, OUT/figures/ and the "
+                    "compare report OUT/report/index.html. A calibration from another bed is "
+                    "refused.",
+        populate=_args_predict),
+    Verb("demo",
+        help="run the main job on the bundled sample",
+        description="Track the sample video, simulate the matching impact, fit both and write the "
+                    "report.",
+        populate=_args_demo),
+)
+"""Every verb, in help order: its name and texts (cheap), and what adds its arguments."""

@@ -18,9 +18,16 @@ from granimpact.errors import InputError, Note
 from granimpact.options import Parser
 
 
-def build_parser() -> Parser:
-    """The ``granimpact`` parser with every verb."""
-    from granimpact._verbs import REGISTER
+def build_parser(only=None) -> Parser:
+    """The ``granimpact`` parser with every verb.
+
+    Parameters
+    ----------
+    only : collection of str, optional
+        Verbs whose arguments to add (each imports what it calls); the others
+        are there by name and help alone. Default: every verb's.
+    """
+    from granimpact._verbs import VERBS
 
     parser = Parser(
         prog="granimpact",
@@ -28,14 +35,21 @@ def build_parser() -> Parser:
     )
     parser.add_argument("--version", action="version", version=f"granimpact {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
-    for register in REGISTER:
-        register(sub)
+    for verb in VERBS:
+        p = sub.add_parser(verb.name, help=verb.help, description=verb.description,
+                           allow_abbrev=False)
+        if only is None or verb.name in only:
+            verb.populate(p)
     return parser
 
 
 def main(argv=None) -> int:
     """Run ``granimpact ARGV``; return the exit status (2 for bad input)."""
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    # the verb is the first word that is not a flag (the top level's flags take no value):
+    # only its arguments are built, so only what it calls is imported
+    verb = next((a for a in argv if not a.startswith("-")), None)
+    parser = build_parser(only=(verb,))
     try:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # --help, --version, or a bad flag (one line already printed)

@@ -85,3 +85,36 @@ def test_no_abbreviations_and_a_hint(argv, hint, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and f"did you mean {hint}?" in err[0]
     assert err[0].startswith(f"granimpact {argv[0]}: error:")
+
+
+def _flags(p):
+    return [(a.option_strings, a.dest, a.default, a.required, a.nargs) for a in p._actions]
+
+
+@pytest.mark.parametrize("verb", sorted(VERBS))
+def test_a_verb_built_alone_is_the_verb_built_with_all(verb):
+    # main() builds the arguments of the verb it runs only; they must be the same
+    alone = cli.build_parser(only=(verb,))
+    sub = next(a for a in alone._actions if isinstance(a, argparse._SubParsersAction))
+    assert _flags(sub.choices[verb]) == _flags(VERBS[verb])
+    assert sub.choices[verb].get_default("func") is VERBS[verb].get_default("func")
+    others = [n for n in sub.choices if n != verb]
+    assert all(len(sub.choices[n]._actions) == 1 for n in others)  # --help alone
+
+
+def test_the_verbs_list_imports_none_of_the_packages_and_a_verb_only_its_own():
+    import subprocess
+    import sys
+
+    probe = ("import sys; from granimpact import cli; rc = cli.main({argv!r}); "
+             "print(sorted({{m.split('.')[0] for m in sys.modules}} & {{'tracking', "
+             "'simulate', 'compare', 'numba', 'optuna', 'matplotlib', 'trackpy'}}))")
+
+    def loaded(argv):
+        done = subprocess.run([sys.executable, "-c", probe.format(argv=argv)],
+                              capture_output=True, text=True, check=True)
+        return done.stdout.strip().splitlines()[-1]
+
+    assert loaded(["--help"]) == "[]"
+    assert loaded(["plot", "--help"]) == "['compare', 'matplotlib']"
+    assert "simulate" not in loaded(["track", "--help"])
