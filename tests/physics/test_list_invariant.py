@@ -96,15 +96,17 @@ def _model(law):
 @pytest.mark.parametrize("speed", [1.0, 5.0])
 def test_grain_shot_at_resting_projectile(law, speed):
     # one grain crosses many skins while the projectile does not move: the
-    # projectile's list must follow the grain
-    rp = 0.02
-    sim = Simulation([0.0, 0.06], [0.0, 0.0], [R1, rp], [M1, 32.2e-3], vx=[speed, 0.0],
+    # projectile's list must follow the grain in, through the bounce and out
+    rp, x0 = 0.02, 0.03
+    gap = 0.06 - rp - R1 - x0  # 7.7 mm: 15 skins
+    sim = Simulation([x0, 0.06], [0.0, 0.0], [R1, rp], [M1, 32.2e-3], vx=[speed, 0.0],
                      width_m=1.0, walls=False, g_m_s2=0.0, model=_model(law), projectile=True,
                      dt_s=1e-6)
-    c = Checker(sim, forces=True).run(int(0.07 / speed / 1e-6))
+    c = Checker(sim, forces=True).run(int((gap + 0.01) / speed / 1e-6))
     c.assert_clean()
     assert sim.vx[0] < 0  # it bounced off instead of passing through
-    assert sim.x[0] < 0.06 - rp
+    assert sim.x[0] < 0.06 - rp - R1  # and is out of contact again
+    assert sim.stats[0] > 20  # its lists rebuilt many times on the way
 
 
 @pytest.mark.parametrize("law", LAWS)
