@@ -277,3 +277,103 @@ def clean_edge(b, r, band, band_good, mr, vals, inner, ip, io, cnt_i, contrast, 
         j[1, 1] += f * sin_t[k] * sin_t[k]
     j[1, 0] = j[0, 1]
     return j, gained
+
+
+@njit(cache=True, error_model="numpy")
+def edge_levels(vals, ok, rx, ry, cx, cy, radius, blur, n_bins, min_contrast, frame_noise,
+                local, two_pi, pix_in, pix_out, out_w, beyond0, k_noise):
+    """The edge ring's pixels measured against the disk at (cx, cy): the first half of
+    :func:`tracking.refine.coverage_map`, one pass over the ring in place of its array
+    operations (the same arithmetic in the same order, so the same numbers).
+
+    ``vals``, ``ok``, ``rx``, ``ry`` are the ring's levels, whether each is in the frame,
+    and its position; ``local`` the spread of the projectile's level inside its edge
+    (negative: not yet measured, then measured here). Returns the direction ``b`` and
+    radius ``r`` of each pixel, the masks ``inner``, ``outer``, ``band`` and
+    ``band_good``, the coverage ``mr`` (the interior 1, measured band pixels their
+    clipped mix) and ``raw`` (unclipped), the levels ``ip``, ``io``, their
+    ``contrast``, the inner counts, ``good_bin`` and ``local``.
+    """
+    m = vals.size
+    r = np.empty(m)
+    b = np.empty(m, np.intp)
+    scale = n_bins / two_pi
+    for k in range(m):
+        dx = rx[k] - cx
+        dy = ry[k] - cy
+        r[k] = np.sqrt(dx * dx + dy * dy)
+        bk = int((np.arctan2(dy, dx) + np.pi) * scale)
+        b[k] = bk if bk < n_bins - 1 else n_bins - 1
+    r_in = radius - pix_in - blur
+    r_out = radius + pix_out + blur
+    inner = np.empty(m, np.bool_)
+    outer = np.empty(m, np.bool_)
+    band = np.empty(m, np.bool_)
+    cnt_i = np.zeros(n_bins)
+    cnt_o = np.zeros(n_bins)
+    tot_i = np.zeros(n_bins)
+    tot_o = np.zeros(n_bins)
+    for k in range(m):
+        inner[k] = ok[k] and r[k] > r_in - 2.5 and r[k] <= r_in
+        outer[k] = ok[k] and r[k] >= r_out and r[k] < r_out + out_w
+        band[k] = r[k] > r_in and r[k] < r_out
+        if inner[k]:
+            cnt_i[b[k]] += 1.0
+            tot_i[b[k]] += vals[k]
+        if outer[k]:
+            cnt_o[b[k]] += 1.0
+            tot_o[b[k]] += vals[k]
+    ip = tot_i / cnt_i
+    io = tot_o / cnt_o
+    n_missing = 0
+    for j in range(n_bins):
+        n_missing += cnt_i[j] == 0
+    if 0 < n_missing < n_bins:
+        # a direction without inner samples (the interior out of the frame) borrows
+        # the projectile's level from the others
+        med = np.median(ip[cnt_i > 0])
+        for j in range(n_bins):
+            if cnt_i[j] == 0:
+                ip[j] = med
+    contrast = ip - io
+    good_bin = np.empty(n_bins, np.bool_)
+    for j in range(n_bins):
+        good_bin[j] = cnt_o[j] > 0 and np.isfinite(contrast[j]) and abs(contrast[j]) >= min_contrast
+    mr = np.zeros(m)
+    raw = np.zeros(m)
+    band_good = np.empty(m, np.bool_)
+    for k in range(m):
+        if r[k] <= r_in:
+            mr[k] = 1.0
+        band_good[k] = band[k] and ok[k] and good_bin[b[k]]
+        if band_good[k]:
+            raw[k] = (vals[k] - io[b[k]]) / contrast[b[k]]
+    if local < 0.0:
+        resid = np.empty(m)
+        n_r = 0
+        for k in range(m):
+            if inner[k]:
+                d = vals[k] - ip[b[k]]
+                if np.isfinite(d):
+                    resid[n_r] = abs(d)
+                    n_r += 1
+        local = 1.4826 * np.sort(resid[:n_r])[n_r // 2] if n_r >= 32 else 0.0
+    spread = max(3.0 * frame_noise, k_noise * local)
+    beyond = np.empty(n_bins)
+    for j in range(n_bins):
+        beyond[j] = beyond0 + spread / max(abs(contrast[j]), 1e-6)
+    bad_bin = np.zeros(n_bins, np.bool_)
+    any_bad = False
+    for k in range(m):
+        if band_good[k] and (raw[k] < -beyond[b[k]] or raw[k] > 1.0 + beyond[b[k]]):
+            bad_bin[b[k]] = True
+            any_bad = True
+    if any_bad:
+        for j in range(n_bins):
+            good_bin[j] = good_bin[j] and not bad_bin[j]
+        for k in range(m):
+            band_good[k] = band_good[k] and not bad_bin[b[k]]
+    for k in range(m):
+        if band_good[k]:
+            mr[k] = min(max(raw[k], 0.0), 1.0)
+    return b, r, inner, outer, band, band_good, mr, raw, ip, io, contrast, cnt_i, good_bin, local

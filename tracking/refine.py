@@ -116,14 +116,15 @@ _COM = [None]  # trackpy's refine_com_arr, bound on first use (importing trackpy
 
 
 _EDGE = [None]  # tracking._edge.clean_edge, bound on first use (numba compiles it)
+_LEVELS = [None]  # and tracking._edge.edge_levels
 
 
-def _load_edge():
-    """Bind the edge's cleaning once per process (importing numba takes a moment)."""
-    from tracking._edge import clean_edge
+def _load_edge(which=0):
+    """Bind the edge's kernels once per process (importing numba takes a moment)."""
+    from tracking._edge import clean_edge, edge_levels
 
-    _EDGE[0] = clean_edge
-    return clean_edge
+    _EDGE[0], _LEVELS[0] = clean_edge, edge_levels
+    return (clean_edge, edge_levels)[which]
 
 
 def _load_trackpy():
@@ -287,70 +288,35 @@ def coverage_map(win, valid, cx, cy, radius, *, blur=0.0, min_contrast=10.0, n_b
         ring = _Ring(n, cx, cy, radius, blur, valid)
     vals = win.ravel()[ring.flat]
     ok = ring.valid
-    dx = ring.x - cx
-    dy = ring.y - cy
-    r = np.sqrt(dx * dx + dy * dy)
-    b = np.minimum(((np.arctan2(dy, dx) + np.pi) * (n_bins / _TWO_PI)).astype(np.intp),
-                   n_bins - 1)
+    # each pixel's direction and distance from the centre, the projectile's level ip just
+    # inside the edge and the surroundings' io just outside it per direction, and the
+    # band's coverage as the mix of the two (_edge.edge_levels, compiled). A direction
+    # whose edge band holds a pixel beyond either level is no mix of the two (a gap
+    # lighter or darker than a mid-grey projectile, between it and a grain): its pixels
+    # carry no information here. Beyond means by more than _BEYOND of the contrast plus
+    # the noise: the larger of the frame's, ``noise``, and the spread of the projectile's
+    # level just inside its edge here, which compression keeps near edges where it
+    # smooths the flat backdrop the frame's is measured on (measured once per ring: the
+    # centre moves by a fraction of a pixel while it is kept); not the surroundings',
+    # whose spread among grains is their texture, not noise; nor the smallest usable
+    # contrast, which follows the projectile's own: against a backdrop far from its
+    # grey, a grain a tenth of that contrast beyond it passed for a mix
+    frame_noise = 0.25 * min_contrast if noise is None else max(noise, _NOISE_FLOOR)
+    (b, r, inner, outer, band, band_good, mr, raw, ip, io, contrast, cnt_i, good_bin,
+     local) = (_LEVELS[0] or _load_edge(1))(
+        vals, ok, ring.x, ring.y, float(cx), float(cy), float(radius), float(blur),
+        int(n_bins), float(min_contrast), float(frame_noise),
+        -1.0 if ring.noise is None else ring.noise, _TWO_PI, _IN, _OUT, _OUT_W, _BEYOND,
+        _K_NOISE)
+    ring.noise = local
     r_in = radius - _IN - blur
     r_out = radius + _OUT + blur
-    inner = ok & (r > r_in - 2.5) & (r <= r_in)
-    outer = ok & (r >= r_out) & (r < r_out + _OUT_W)
-    band = (r > r_in) & (r < r_out)
-
-    def bin_mean(sel):
-        bs = b[sel]
-        cnt = np.bincount(bs, minlength=n_bins)
-        tot = np.bincount(bs, weights=vals[sel], minlength=n_bins)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            return tot / cnt, cnt
-
-    ip, cnt_i = bin_mean(inner)
-    io, cnt_o = bin_mean(outer)
-    missing = cnt_i == 0
-    if np.any(missing) and not np.all(missing):
-        # a direction without inner samples (the interior out of the frame) borrows
-        # the projectile's level from the others
-        ip[missing] = np.median(ip[~missing])
-    contrast = ip - io
-    good_bin = (cnt_o > 0) & np.isfinite(contrast) & (np.abs(contrast) >= min_contrast)
-
-    mr = (r <= r_in).astype(np.float64)
-    band_good = band & ok & good_bin[b]
-    raw = np.zeros_like(r)
-    bb = b[band_good]
-    raw[band_good] = (vals[band_good] - io[bb]) / contrast[bb]
-    # a direction whose edge band holds a pixel beyond either level is no mix of the two
-    # (a gap lighter or darker than a mid-grey projectile, between it and a grain): its
-    # pixels carry no information here
-    # (plus the noise: the larger of the frame's, ``noise``, and the spread
-    # of the projectile's level just inside its edge here, which compression keeps near
-    # edges where it smooths the flat backdrop the frame's is measured on; not the
-    # surroundings', whose spread among grains is their texture, not noise; nor the
-    # smallest usable contrast, which follows the projectile's own: against a backdrop
-    # far from its grey, a grain a tenth of that contrast beyond it passed for a mix)
-    # (measured once per ring: the centre moves by a fraction of a pixel while it is kept)
-    if ring.noise is None:
-        resid = vals[inner] - ip[b[inner]]
-        resid = np.abs(resid[np.isfinite(resid)])
-        ring.noise = 1.4826 * float(np.partition(resid, resid.size // 2)[resid.size // 2]
-                                    ) if resid.size >= 32 else 0.0
-    local = ring.noise
-    frame_noise = 0.25 * min_contrast if noise is None else max(noise, _NOISE_FLOOR)
-    beyond = _BEYOND + max(3.0 * frame_noise, _K_NOISE * local) / np.maximum(
-        np.abs(contrast), 1e-6)
-    odd = band_good & ((raw < -beyond[b]) | (raw > 1.0 + beyond[b]))
-    if odd.any():
-        bad_bin = np.bincount(b[odd], minlength=n_bins) > 0
-        good_bin &= ~bad_bin
-        band_good &= ~bad_bin[b]
-    mr[band_good] = np.clip(raw[band_good], 0.0, 1.0)
     n_contrast = int(band_good.sum())
     n_band = max(int(band.sum()), 1)
     # directions whose edge radius disagrees with the circle of the known radius that most
     # directions agree on carry no information either; every band pixel without a measure
     # holds the model disk at the current centre
-    follow, gained = (_EDGE[0] or _load_edge())(
+    follow, gained = (_EDGE[0] or _load_edge(0))(
         b, r, band, band_good, mr, vals, inner, ip, io, cnt_i.astype(np.float64), contrast,
         good_bin, float(radius), float(r_in), float(r_out), _K_TOL, _TOL_MIN, *_TRIG[n_bins],
         bool(known_radius), raw, outer, _K_THIRD * local + _Q_THIRD)
