@@ -212,9 +212,33 @@ def _round(stats, labs, labels, d, w, max_radius):
     win, dw = labels[y0:y1, x0:x1], d[y0:y1, x0:x1]
     if len(labs) > 1 and len({np.sign(np.mean(dw[win == i])) for i in labs}) > 1:
         return None  # one part darker than the backdrop, another lighter: not one disk
+    if _enclosed(labels, labs, x0 + bw / 2.0 - 0.5, yc - 0.5, r):
+        return None
     contrast = float(np.mean(dw[np.isin(win, labs)]))
     return Blob(x=x0 + bw / 2.0 - 0.5, y=float(yc - 0.5), radius=float(r),
                 polarity=1 if contrast > 0 else -1, contrast=abs(contrast)), ratio
+
+
+def _enclosed(labels, labs, x, y, r, *, share=0.5):
+    """Whether the round region ``labs`` centred at (x, y) lies inside another region:
+    over ``share`` of the searched pixels 2-4 px beyond its edge belong to one.
+
+    A projectile in free fall is seen against the backdrop. A round mark on it (a
+    painted dot, a highlight) is seen against the projectile: where the projectile's
+    edge is cut by the frame's (entering from the top), the mark alone is round, and
+    was taken for it (a dot 22 px across on a disk of 127 px, held-out seed 25074:
+    followed until it left the frame, then "never reaches the bed").
+    """
+    h, w = labels.shape
+    i0, i1 = max(int(y - r - 5), 0), min(int(y + r + 6), h)
+    j0, j1 = max(int(x - r - 5), 0), min(int(x + r + 6), w)
+    yy, xx = np.mgrid[i0:i1, j0:j1]
+    d = np.hypot(xx - x, yy - y)
+    lab = labels[i0:i1, j0:j1][(d >= r + 2.0) & (d <= r + 4.0)]
+    if not lab.size:
+        return False
+    other = (lab != 0) & ~np.isin(lab, labs)
+    return bool(other.mean() > share)
 
 
 def radius_at(frame, x, y, *, r_max):

@@ -2,12 +2,21 @@
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
 import pytest
 
 from granimpact.cli import main
 from granimpact.errors import InputError
-from tracking import DropScene, TrackOptions, render_drop, track_frames, write_video
+from tracking import (
+    DropScene,
+    TrackOptions,
+    find_blob,
+    random_scene,
+    render_drop,
+    track_frames,
+    write_video,
+)
 
 
 def test_options_read_numbers_and_refuse_the_rest():
@@ -218,6 +227,48 @@ def test_a_disk_with_a_stripe_of_the_backdrops_grey_is_found(seed):
     r = _tracked_to_targets(scene)
     assert r.meta["m_per_px"] == pytest.approx(0.01 / scene.px_per_cm, rel=0.003)
     assert r.meta["v0_m_s"] == pytest.approx(v0, rel=0.005)
+
+
+def _disk_with_a_dot(cy, *, dot_level):
+    """A 640 x 480 frame: a dark disk of radius 55 px centred at (320.3, cy) on a backdrop
+    of 150, a dot of radius 10 at 30 px below its centre, anti-aliased, lightly blurred."""
+    yy, xx = np.mgrid[0:480, 0:640].astype(np.float64)
+    frame = np.full((480, 640), 150.0)
+    disk = np.clip(55.0 - np.hypot(xx - 320.3, yy - cy) + 0.5, 0.0, 1.0)
+    frame += (60.0 - frame) * disk
+    dot = np.clip(10.0 - np.hypot(xx - 320.3, yy - cy - 30.0) + 0.5, 0.0, 1.0) * disk
+    frame += (dot_level - frame) * dot
+    return cv2.GaussianBlur(frame.astype(np.float32), (0, 0), 0.7)
+
+
+@pytest.mark.parametrize("dot_level", [160.0, 200.0])
+def test_a_mark_on_a_disk_entering_through_the_top_is_not_taken_for_it(dot_level):
+    # a dark disk entering through the frame's top with a dot lighter than the backdrop
+    # on it: while the disk's centre is above the frame the dot alone is round in view,
+    # with a ring of the backdrop's grey where its edge crosses that level, and it was
+    # taken for the projectile (held-out seed 25074: a dot 22 px across on a disk of
+    # 127, followed until it left the frame, then "never reaches the bed"). A round
+    # region inside another one is passed over; the disk is found once it is whole
+    # enough. The code before returns the dot at 160 (at 200 it passed it over too)
+    assert find_blob(_disk_with_a_dot(-15.0, dot_level=dot_level), bottom_row=300.0) is None
+    blob = find_blob(_disk_with_a_dot(70.0, dot_level=dot_level), bottom_row=300.0)
+    assert blob.radius == pytest.approx(55.0, abs=1.5) and blob.polarity == -1
+    assert (blob.x, blob.y) == pytest.approx((320.3, 70.0), abs=1.0)
+
+
+def test_a_dot_taken_for_the_projectile_in_a_held_out_draw_is_not():
+    # the draw itself (800 x 600, 28.5 px/cm, a dark disk with a dot 9 grey levels above the
+    # backdrop, entering through the top at 5867 frames/s): stopped before, tracked now
+    scene = random_scene(25074, "appearance")
+    frames, truth = render_drop(scene)
+    r = track_frames(frames, fps=scene.fps)
+    assert r.ok, r.reason
+    assert r.meta["diameter_px"] == pytest.approx(2 * scene.radius_px, rel=0.003)
+    d = r.trajectory.data
+    ok = d["found"].to_numpy() & truth["in_view"].to_numpy()
+    err = np.hypot(d["x_px"].to_numpy()[ok] - truth["x_px"].to_numpy()[ok],
+                   d["y_px"].to_numpy()[ok] - truth["y_px"].to_numpy()[ok])
+    assert ok.sum() > 0.9 * truth["in_view"].sum() and np.sqrt(np.mean(err**2)) < 0.15
 
 
 @pytest.mark.parametrize("seed", [3, 4])
