@@ -259,8 +259,7 @@ def analyse(tracker, source, opts, fps, fps_source, name, warn):
     g_fit = g_px * mpp * fps**2
     g_err = ff.g_px_per_frame2_err * mpp * fps**2
     meta.update(g_fit_m_s2=g_fit, g_fit_err_m_s2=g_err)
-    reason = _check_g(g_fit, g_err, fps, fps_source, opts, mpp,
-                      clipped=clipped)
+    reason = _check_g(g_fit, g_err, fps, fps_source, opts, mpp, clipped=clipped)
     if reason:
         return pos, meta, None, f"{name}: {reason}"
     if (clipped and scale.source == "diameter"

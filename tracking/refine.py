@@ -119,12 +119,11 @@ _EDGE = [None]  # tracking._edge.clean_edge, bound on first use (numba compiles 
 _LEVELS = [None]  # and tracking._edge.edge_levels
 
 
-def _load_edge(which=0):
+def _load_edge():
     """Bind the edge's kernels once per process (importing numba takes a moment)."""
     from tracking._edge import clean_edge, edge_levels
 
     _EDGE[0], _LEVELS[0] = clean_edge, edge_levels
-    return (clean_edge, edge_levels)[which]
 
 
 def _load_trackpy():
@@ -302,8 +301,10 @@ def coverage_map(win, valid, cx, cy, radius, *, blur=0.0, min_contrast=10.0, n_b
     # contrast, which follows the projectile's own: against a backdrop far from its
     # grey, a grain a tenth of that contrast beyond it passed for a mix
     frame_noise = 0.25 * min_contrast if noise is None else max(noise, _NOISE_FLOOR)
+    if _LEVELS[0] is None:
+        _load_edge()
     (b, r, inner, outer, band, band_good, mr, raw, ip, io, contrast, cnt_i, good_bin,
-     local) = (_LEVELS[0] or _load_edge(1))(
+     local) = _LEVELS[0](
         vals, ok, ring.x, ring.y, float(cx), float(cy), float(radius), float(blur),
         int(n_bins), float(min_contrast), float(frame_noise),
         -1.0 if ring.noise is None else ring.noise, _TWO_PI, _IN, _OUT, _OUT_W, _BEYOND,
@@ -316,7 +317,7 @@ def coverage_map(win, valid, cx, cy, radius, *, blur=0.0, min_contrast=10.0, n_b
     # directions whose edge radius disagrees with the circle of the known radius that most
     # directions agree on carry no information either; every band pixel without a measure
     # holds the model disk at the current centre
-    follow, gained = (_EDGE[0] or _load_edge(0))(
+    follow, gained = _EDGE[0](
         b, r, band, band_good, mr, vals, inner, ip, io, cnt_i.astype(np.float64), contrast,
         good_bin, float(radius), float(r_in), float(r_out), _K_TOL, _TOL_MIN, *_TRIG[n_bins],
         bool(known_radius), raw, outer, _K_THIRD * local + _Q_THIRD)
