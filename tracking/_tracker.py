@@ -43,12 +43,16 @@ _CLEAN_CONTRAST = 0.9
 _CLIP_FRAMES = 30  # clean frames whose clipped levels beside the edge are all measured
 # share of the edge with contrast in a frame of the free fall the blur is measured from
 _BLUR_CONTRAST = 0.5
-_MEASURED_Y = 0.15  # share of a whole edge's hold on the row that places a cut disk
-_MEASURED_X = 0.05  # and on the column, below which the column is the path's
+_MEASURED_X = 0.05  # share of a whole edge's hold on the column below which it is the path's
 # the same for a disk the frame's edge cuts: its columns held by 5-9% of an edge, among grains
 # of its grey, came out 0.6-1.2 px off where the whole disk's were within 0.05 px
 _MEASURED_X_CUT = 0.1
-_MIN_HOLD_Y = 0.01  # and on the row, below which a frame placed without a match is not
+_MIN_HOLD_Y = 0.01  # and on the row, below which a frame placed without a match is not kept
+# a cut disk with under a quarter of its edge with contrast is placed only while followed (at
+# most _REFIND frames missed before it), where the measured directions hold its row by at least
+# _MIN_HOLD_CUT of a whole edge and, refined again from _ROW_PROBE px above and below, it comes
+# back to within _ROW_TOL px of it
+_MIN_HOLD_CUT, _ROW_PROBE, _ROW_TOL, _REFIND = 0.03, 1.0, 0.25, 2
 # measured columns a line is fitted through, for a column not measured: few, because in the
 # bed the grains push the projectile aside along a curve, and a longer line reaches back
 # toward the free fall
@@ -213,11 +217,11 @@ class _Tracker:
     def _radius_ok(self, ref):
         return ref is not None and 0.75 * self.radius < ref.radius < 1.25 * self.radius
 
-    def _accept(self, k, frame, ref, score, gain):
+    def _accept(self, k, frame, ref, score, gain, blur=0.0):
         R = self.radius
         flag = "ok"
         if ref.in_frame_frac < 0.999:
-            if _cut_unplaced(ref):
+            if self._cut_unplaced(frame, ref, blur):
                 self.misses += 1
                 return self._record(k, "out_of_view" if ref.in_frame_frac < 0.4
                                     else "edge_lost", score=score)
@@ -348,7 +352,7 @@ class _Tracker:
             if ref is None:
                 continue
             if (abs(r_first / self.radius - 1.0) > 0.25 or not self._radius_ok(ref)
-                    or (ref.in_frame_frac < 0.999 and _cut_unplaced(ref))):
+                    or (ref.in_frame_frac < 0.999 and self._cut_unplaced(frame, ref, 0.0))):
                 self.rows[i] = (k, np.nan, np.nan, False, "not_found", score, np.nan, np.nan)
                 dropped.append((k, frame))
                 continue
@@ -489,9 +493,10 @@ class _Tracker:
             dt = k - k2
             (px, vx), (py, vy) = (_parabola(k0 - k2, k1 - k2, a, b, c, dt)
                                   for a, b, c in ((x0, x1, x2), (y0, y1, y2)))
-            ref = self._refine(frame, px, py, blur=self._blur(math.hypot(vx, vy)))
+            blur = self._blur(math.hypot(vx, vy))
+            ref = self._refine(frame, px, py, blur=blur)
             if (not self._radius_ok(ref) or math.hypot(ref.x - px, ref.y - py) > 3.0
-                    or (ref.in_frame_frac < 0.999 and _cut_unplaced(ref))):
+                    or (ref.in_frame_frac < 0.999 and self._cut_unplaced(frame, ref, blur))):
                 break
             score = self.appearance.quality_at(frame, ref.x, ref.y, gain=self._gain(frame))
             if not score >= self.opts.min_score:
@@ -572,7 +577,8 @@ class _Tracker:
         else:
             # the disk reaches the frame's edge: the prediction is the coarse position
             cx, cy, score = px, py, np.nan
-        ref = self._refine(frame, cx, cy, blur=self._blur(speed))
+        blur = self._blur(speed)
+        ref = self._refine(frame, cx, cy, blur=blur)
         if not self._radius_ok(ref) or math.hypot(ref.x - cx, ref.y - cy) > 3.0:
             return self._missed(k, px, py, score)
         if not np.isfinite(score) and ref.measured_y < _MIN_HOLD_Y:
@@ -585,7 +591,36 @@ class _Tracker:
             score = self.appearance.quality_at(frame, ref.x, ref.y, gain=gain)
             if not score >= self.opts.min_score:
                 return self._missed(k, px, py, score)
-        self._accept(k, frame, ref, score, gain)
+        self._accept(k, frame, ref, score, gain, blur)
+
+    def _cut_unplaced(self, frame, ref, blur):
+        """Whether a disk cut by the frame's edge shows too little to place.
+
+        Under 40% of its edge in view; or under a quarter of its edge with contrast and
+        its row, its depth, not held by the image: found again after more than
+        ``_REFIND`` frames missed, held by the measured directions by under
+        ``_MIN_HOLD_CUT`` of a whole edge's hold, or not come back to within ``_ROW_TOL``
+        px of it when refined again from ``_ROW_PROBE`` px above and below. The hold is a
+        share, not an error: leaving the frame's bottom among grains of its grey, the top
+        of a disk's edge against the open crater held its row to a few hundredths of a
+        pixel with a tenth of a whole edge's hold, while a disk searched for after the
+        grains had closed over it, where it was lost, was placed 4-12 px above itself with
+        up to a quarter (the grains' edges make circles there, most of which the
+        refinement does not come back to from a pixel away, and a search after a gap
+        starts where the disk was, not where it is). Where it is placed, its column
+        follows the path where the part in view hardly holds it.
+        """
+        if ref.in_frame_frac < 0.4:
+            return True
+        if ref.contrast_frac >= 0.25:
+            return False
+        if self.misses > _REFIND or ref.measured_y < _MIN_HOLD_CUT:
+            return True
+        for dy in (-_ROW_PROBE, _ROW_PROBE):
+            alt = self._refine(frame, ref.x, ref.y + dy, blur=blur)
+            if alt is None or not abs(alt.y - ref.y) <= _ROW_TOL:
+                return True
+        return False
 
     def _missed(self, k, px, py, score):
         """A frame where the projectile was not placed near its prediction (px, py).
@@ -603,14 +638,6 @@ class _Tracker:
     def positions(self):
         return pd.DataFrame(self.rows, columns=["frame", "x_px", "y_px", "found", "flag",
                                                 "score", "contrast", "radius_px"])
-
-
-def _cut_unplaced(ref):
-    """Whether a disk cut by the frame's edge shows too little to place: under 40% of its
-    edge in view, or of its edge with contrast too little to hold its row (where the part
-    in view holds its row, its depth, it is placed, its column following the path where
-    that part hardly holds it)."""
-    return ref.in_frame_frac < 0.4 or (ref.contrast_frac < 0.25 and ref.measured_y < _MEASURED_Y)
 
 
 @functools.lru_cache(maxsize=256)

@@ -185,6 +185,49 @@ def test_a_projectile_leaving_the_frame_is_written_up_to_the_edge():
     assert set(flags[np.isin(d["frame"].to_numpy(), carried)]) <= {"edge"}
 
 
+def _sinking_out_of_view(closing_s, seed):
+    """A disk of the grains' grey (92.5 against 91.6 and 62, backdrop 188) dropped at 1.3 m/s
+    into a disordered bed, 15 px/cm, in a frame 240 px tall: it comes to rest with its
+    centre 18 px above the frame's bottom and a third of it cut off, while the grains it
+    pushed aside slide back over it with the time constant ``closing_s``."""
+    scene = DropScene(width_px=320, height_px=240, px_per_cm=15.0, fps=1500.0, v0_m_s=1.3,
+                      t_first_s=-0.03, n_frames=300, surface_y_px=100.0, x_px=160.3,
+                      levels=(188.0, 62.0, 91.6, 92.5), packing="disordered", bed_fill=1.04,
+                      ejecta=6, closing_s=closing_s, seed=seed)
+    frames, truth = render_drop(scene)
+    r = track_frames(frames, fps=scene.fps)
+    assert r.ok, r.reason
+    d = r.trajectory.data
+    placed = d["found"].to_numpy()
+    return d, truth, placed, np.abs(d["y_px"] - truth["y_px"]).to_numpy()[placed]
+
+
+def test_a_disk_sinking_out_of_the_frame_is_placed_while_the_open_crater_holds_its_row():
+    """With the crater above it open (grains sliding back in 20 ms), the top of the cut
+    disk's edge shows against the backdrop: a tenth of a whole edge's hold on its row,
+    and that hold the image's own (refined again from a pixel above or below, it comes
+    back). Every frame with its centre in view is placed, each row within 0.05 px (0.022
+    at most). A hold of 15% was asked for before: 96% of those frames were placed."""
+    d, truth, placed, err_y = _sinking_out_of_view(0.02, 1)
+    assert placed[truth["in_view"].to_numpy()].all()
+    assert (d["flag"].to_numpy()[placed] == "edge").sum() > 80
+    assert err_y.max() < 0.05
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_a_disk_sinking_out_of_the_frame_under_closing_grains_is_not_placed_off_itself(seed):
+    """With the grains closing over it in 6 ms, the cut disk's edge in view lies among grains
+    of its grey: the frames are ``edge_lost`` (no depth), and none is placed where the
+    grains' edges make a circle of its size. The code before placed such a circle 15 px
+    above the disk (seed 2: a quarter of a whole edge's hold on a row the refinement does
+    not come back to from a pixel away); the return from a pixel away alone, without the
+    disk followed up to that frame, took one 9 px above it where it had been lost 30 frames
+    before (seed 1). Every row placed is within 0.1 px."""
+    d, truth, placed, err_y = _sinking_out_of_view(0.006, seed)
+    assert (d["flag"] == "edge_lost").sum() > 50
+    assert err_y.max() < 0.1
+
+
 @pytest.mark.parametrize("seed", [1, 2])
 def test_a_projectile_entering_through_the_top_is_placed_from_when_it_is_half_in_view(seed):
     """A fast drop (3.2 m/s at 15 px/cm, 1500 fps) enters through the frame's top edge.
