@@ -314,6 +314,28 @@ def test_a_dot_taken_for_the_projectile_in_a_held_out_draw_is_not():
     assert ok.sum() > 0.9 * truth["in_view"].sum() and np.sqrt(np.mean(err**2)) < 0.15
 
 
+def test_a_cut_disk_pushed_aside_keeps_its_column_in_a_held_out_draw():
+    # the draw itself (640 x 480, 26 px/cm, 906 frames/s, a disk of grey 113 between grains
+    # of 66 and 215, vignetted, sinking out of the frame's bottom while the grains push it
+    # aside along a curve): where the cut disk's column is held by under 10% of an edge it
+    # is carried along the path; with only the columns held better on it, the line came
+    # from tens of frames before and drifted to 0.44 px off (0.19 px RMS against the
+    # target's 0.15); with the weaker ones weighed in, under 0.3 px
+    scene = random_scene(27243, "illumination")
+    frames, truth = render_drop(scene)
+    r = track_frames(frames, fps=scene.fps)
+    assert r.ok, r.reason
+    d = r.trajectory.data
+    carried = np.isin(d["frame"].to_numpy(), r.meta["column_from_path_frames"])
+    found = d["found"].to_numpy()
+    ex = (d["x_px"] - truth["x_px"]).to_numpy()
+    ey = (d["y_px"] - truth["y_px"]).to_numpy()
+    assert carried.sum() > 50
+    assert np.abs(ex[carried]).max() < 0.35
+    assert np.sqrt(np.mean(ex[found] ** 2 + ey[found] ** 2)) < 0.15
+    assert found[truth["in_view"].to_numpy()].mean() >= 0.99
+
+
 @pytest.mark.parametrize("seed", [3, 4])
 def test_a_half_taken_for_the_disk_before_its_size_settles_is_dropped(seed):
     # a disk 89 px across with a stripe of nearly the backdrop's grey entering through the

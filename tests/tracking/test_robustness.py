@@ -272,13 +272,18 @@ def test_a_cut_disk_resting_on_a_faint_edge_is_warned():
     """Held-out seed 18278 (appearance): a dark disk leaving the frame's bottom among
     grains, a fifth of its edge measured in the frames where the frame's edge cuts it,
     placed up to 1.1 px off. The check of the edge's share left out the cut frames, so
-    the trajectory was written with nothing flagged; they count now, and it is warned."""
+    the trajectory was written with nothing flagged; they count now, and it is warned.
+    Since the columns a cut disk's edge holds weakly are weighed into the path its
+    column is carried along, those frames are within 0.2 px (0.16 at most; 0.31 px RMS
+    before, 0.06 now): the warning stays where a share of the frames rests on so little
+    of the edge, whatever the error turns out to be."""
     truth, r = _tracked(random_scene(18278, "appearance"))
     d = r.trajectory.data
     flags = d["flag"].to_numpy()
     err = np.hypot(d["x_px"] - truth["x_px"], d["y_px"] - truth["y_px"]).to_numpy()
     cut = flags == "edge"
-    assert np.nanmax(err[cut]) > 0.3  # the defect this test is about is still there
+    assert (cut & (d["contrast"] < 0.2).to_numpy()).sum() >= 10
+    assert np.nanmax(err[cut]) < 0.2
     assert not r.meta["checks"]["edge_share"]["passed"]
     assert any("edge stands out" in w for w in r.warnings)
 
