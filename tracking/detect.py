@@ -166,12 +166,15 @@ def find_blob(frame, *, bottom_row, min_radius=5.0, polarity=0, max_radius=None)
         # a disk cut in two by a stripe of the backdrop's grey (a line painted across it to
         # see it turn): its parts lie side by side, and together they are round; a part
         # alone can pass for a smaller disk, and a disk with a speck beside it for a larger
-        # one: of the two readings, the rounder
+        # one: of the two readings, the rounder (by its area and, whole in view, by its
+        # height against its width: a half cut off by a stripe through the centre, 93 px
+        # wide and 129 px tall, has nearly the area of a disk 93 px across, held-out seed
+        # 28074)
         parts = [lab] + [o for o in free if o != lab and _overlap(stats[lab], stats[o])]
         found = [_round(stats, parts, labels, d, w, max_radius)] if len(parts) > 1 else []
         found = [f for f in [*found, _round(stats, [lab], labels, d, w, max_radius)] if f]
         if found:
-            return min(found, key=lambda f: abs(np.log(f[1])))[0]
+            return min(found, key=lambda f: f[1])[0]
     return None
 
 
@@ -185,8 +188,12 @@ def _overlap(a, b):
 
 
 def _round(stats, labs, labels, d, w, max_radius):
-    """The Blob the components ``labs`` make together and their area over the disk's, if
-    they are one round region; else None."""
+    """The Blob the components ``labs`` make together and how far they are from a disk, if
+    they are one round region; else None.
+
+    How far: ``|log|`` of their area over the disk's, plus, where the region is whole in
+    view, ``|log|`` of its height over its width.
+    """
     x0 = int(min(stats[i, 0] for i in labs))
     y0 = int(min(stats[i, 1] for i in labs))
     x1 = int(max(stats[i, 0] + stats[i, 2] for i in labs))
@@ -204,9 +211,11 @@ def _round(stats, labs, labels, d, w, max_radius):
             return None
         yc = y0 + bh - r
         ratio = area / max(_disk_area_below(r, yc + 0.5), 1.0)
+        misfit = abs(math.log(ratio)) if ratio > 0 else np.inf
     else:
         yc = y0 + bh / 2.0
         ratio = area / (np.pi * r * r)
+        misfit = abs(math.log(ratio)) + abs(math.log(bh / bw)) if ratio > 0 else np.inf
     if not 0.7 < ratio < 1.35:
         return None
     win, dw = labels[y0:y1, x0:x1], d[y0:y1, x0:x1]
@@ -216,7 +225,7 @@ def _round(stats, labs, labels, d, w, max_radius):
         return None
     contrast = float(np.mean(dw[np.isin(win, labs)]))
     return Blob(x=x0 + bw / 2.0 - 0.5, y=float(yc - 0.5), radius=float(r),
-                polarity=1 if contrast > 0 else -1, contrast=abs(contrast)), ratio
+                polarity=1 if contrast > 0 else -1, contrast=abs(contrast)), misfit
 
 
 def _enclosed(labels, labs, x, y, r, *, share=0.5):

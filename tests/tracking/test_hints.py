@@ -284,6 +284,30 @@ def _disk_with_a_dot(cy, *, dot_level):
     return cv2.GaussianBlur(frame.astype(np.float32), (0, 0), 0.7)
 
 
+@pytest.mark.parametrize("angle_deg", [65.0, 114.0, 90.0, 20.0])
+def test_a_disk_split_by_a_stripe_of_the_backdrops_grey_is_found_whole(angle_deg):
+    # a bright disk (radius 60 px, grey 227) on a backdrop of 115 with a stripe of 110
+    # through its centre (half-width 0.06 of the radius): the stripe splits it into two
+    # halves, and a half cut off by a stripe near the vertical has nearly the area of a
+    # disk as wide as it is (held-out seed 28074: the half, 93 px wide and 129 px tall,
+    # was found instead of the disk in every frame of the free fall, and the run stopped
+    # on a grain found after impact). The two together are the rounder reading once the
+    # region's height against its width counts; the code before returns the half where the
+    # stripe lies 23-26 degrees from the vertical (at 64-67 and 113-116 degrees)
+    yy, xx = np.mgrid[0:400, 0:400].astype(np.float64)
+    x, y, r = 200.3, 150.6, 60.0
+    frame = np.full((400, 400), 115.0)
+    disk = np.clip(r - np.hypot(xx - x, yy - y) + 0.5, 0.0, 1.0)
+    frame += (227.0 - frame) * disk
+    a = np.radians(angle_deg)
+    dist = np.abs(-np.sin(a) * (xx - x) + np.cos(a) * (yy - y))
+    frame += (110.0 - frame) * np.clip(0.06 * r - dist + 0.5, 0.0, 1.0) * disk
+    blob = find_blob(cv2.GaussianBlur(frame.astype(np.float32), (0, 0), 0.7), bottom_row=320.0)
+    assert blob is not None
+    assert blob.radius == pytest.approx(r, abs=2.5)  # the coarse size: of the region's box
+    assert np.hypot(blob.x - x, blob.y - y) < 2.0
+
+
 @pytest.mark.parametrize("dot_level", [160.0, 200.0])
 def test_a_mark_on_a_disk_entering_through_the_top_is_not_taken_for_it(dot_level):
     # a dark disk entering through the frame's top with a dot lighter than the backdrop
