@@ -211,11 +211,11 @@ def _round(stats, labs, labels, d, w, max_radius):
             return None
         yc = y0 + bh - r
         ratio = area / max(_disk_area_below(r, yc + 0.5), 1.0)
-        misfit = abs(math.log(ratio)) if ratio > 0 else np.inf
+        misfit = abs(math.log(ratio))
     else:
         yc = y0 + bh / 2.0
         ratio = area / (np.pi * r * r)
-        misfit = abs(math.log(ratio)) + abs(math.log(bh / bw)) if ratio > 0 else np.inf
+        misfit = abs(math.log(ratio)) + abs(math.log(bh / bw))
     if not 0.7 < ratio < 1.35:
         return None
     win, dw = labels[y0:y1, x0:x1], d[y0:y1, x0:x1]
