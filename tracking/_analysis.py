@@ -5,6 +5,9 @@ direction in the image and the free fall, impact and v0
 (:mod:`tracking.kinematics`), the depth along gravity, and the consistency
 checks that decide whether the trajectory may be written:
 
+- what was followed falls above the bed (found first clear of the surface, not
+  rising before it reaches it): otherwise it is a grain the impact threw up, or
+  the projectile already in the bed, and the run stops and says so;
 - the free fall's g is 9.81 m/s^2 (a wrong sign, or a value a wrong
   recording rate explains, stops the run and says which rate gives 9.81);
   once it is, v0 and the impact come from the free fall fitted again with
@@ -158,6 +161,9 @@ def analyse(tracker, source, opts, fps, fps_source, name, warn):
             f"--diameter-cm {opts.diameter_m * 100:g} at --px-per-cm {opts.px_per_cm:g} "
             f"means a disk {2 * tracker.radius_given:.1f} px across, but the projectile "
             f"measures about {2 * tracker.blob_radius:.1f} px; correct one of the two options")
+    reason = _not_falling(pos, found, tracker, name)
+    if reason:
+        return pos, meta, None, reason
     scale = scale_from_radii(tracker.clean_radii, diameter_m=opts.diameter_m,
                              px_per_cm=opts.px_per_cm)
     if opts.px_per_cm is None and not np.isfinite(scale.diameter_px):
@@ -194,8 +200,11 @@ def analyse(tracker, source, opts, fps, fps_source, name, warn):
         return pos, meta, None, (
             f"{name}: the bed's surface found in the first frame is too ragged to trust "
             f"({surf.describe()}: the roughness is {surf.roughness_px / radius:.0%} of the "
-            "projectile's radius, where grains give about a grain's radius); a grain kind may be "
-            "too close to the backdrop's grey. Pass --surface-y-px (or --roi around the impact)")
+            f"radius of the disk followed, {2 * radius:.1f} px across, first found in frame "
+            f"{int(pos['frame'].to_numpy()[found][0])}, where grains give about a grain's "
+            "radius); a grain kind may be too close to the backdrop's grey, or the disk "
+            "followed a grain. Pass --surface-y-px (or --roi around the impact), or point at "
+            "the projectile with --start-frame N --start-xy X,Y")
     mpp = scale.m_per_px
     if clipped and scale.source == "px_per_cm":
         # the bottom's row from the given scale's radius: the clipped edge's is biased (by
@@ -521,6 +530,47 @@ def _never_found(tracker, opts, name, n):
     return (f"{name}: the projectile was not found in any of the {n} frames{where}; the "
             f"detector looked for {expect}. Check --px-per-cm and --diameter-cm, or point at "
             "it with --start-frame N --start-xy X,Y")
+
+
+def _not_falling(pos, found, tracker, name):
+    """The reason what was followed is not the projectile in its fall, or ''.
+
+    Every measurement of the run (the scale, gravity's direction, v0, the impact) rests on
+    the free fall above the bed; a first detection that finds something else (a grain
+    thrown up, or the projectile already in the bed, in a recording that begins after the
+    impact or in which the falling disk is the backdrop's grey) fails the later checks for
+    reasons that name the wrong cause (the surface measured against a grain's radius,
+    gravity's direction from an ejected grain's rise). Two things say so at once: the first
+    frame found already touches the surface, or the frames found before touching it rise."""
+    surf = tracker.surface
+    r = tracker.blob_radius or tracker.radius or 0.0
+    k = pos["frame"].to_numpy()[found]
+    x = pos["x_px"].to_numpy()[found] - tracker.ox
+    y = pos["y_px"].to_numpy()[found] - tracker.oy
+    guard = max(2.0, 2 * surf.roughness_px)
+    touches = y + r >= surf.row_at(x) - guard
+    n_pre = int(np.argmax(touches)) if touches.any() else len(k)
+    where = (f"in frame {int(k[0])} at ({x[0] + tracker.ox:.0f}, {y[0] + tracker.oy:.0f}) px, "
+             f"{2 * r:.1f} px across")
+    hint = ("point at the projectile in a frame of its fall with --start-frame N "
+            "--start-xy X,Y (a recording that begins after the impact holds no free fall to "
+            "measure v0, the impact and the scale from)")
+    if n_pre == 0:
+        given = surf.reason == "given"
+        found_at = (f"--surface-y-px {surf.y_px + tracker.oy:g}" if given else surf.describe())
+        return (f"{name}: the projectile was not found falling above the bed: the first "
+                f"thing followed, {where}, already touches the bed's surface ({found_at}): "
+                + ("check --surface-y-px, or it is " if given else "")
+                + f"a grain, or the projectile after the impact; {hint}")
+    if n_pre >= 3:
+        slope = np.polyfit(k[:n_pre], y[:n_pre], 1)[0]
+        rise = -slope * (k[n_pre - 1] - k[0])
+        if rise > 1.0:
+            return (f"{name}: the projectile was not found falling above the bed: the first "
+                    f"thing followed, {where}, rises {rise:.1f} px over frames {int(k[0])}-"
+                    f"{int(k[n_pre - 1])} before it reaches the surface: not a projectile "
+                    f"falling (a grain thrown up by the impact, perhaps); {hint}")
+    return ""
 
 
 def _check_g(g_fit, g_err, fps, fps_source, opts, mpp, clipped=False):

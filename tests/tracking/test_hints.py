@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import cv2
 import numpy as np
 import pytest
@@ -107,6 +109,67 @@ def test_start_xy_gets_going_where_the_automatic_start_fails(dark_drop, small):
     with pytest.raises(InputError, match="not found at --start-xy"):
         track_frames(frames, fps=small.fps, start_frame=k, start_xy=(20.0, 20.0),
                      px_per_cm=small.px_per_cm)
+
+
+@pytest.mark.parametrize("after", [3, 10])
+def test_a_recording_that_begins_after_the_impact_says_no_fall_was_seen(
+        grains_dark, small, tmp_path, capsys, after):
+    # The first detection finds a grain the impact threw up: the code before asked for
+    # --px-per-cm ("never seen whole above the bed"), which cannot help; on the frames in
+    # memory it stopped on the surface's roughness against that grain's radius (3 frames
+    # in), or on "never reaches the bed", gravity's direction taken from the grain's rise
+    frames, truth = grains_dark
+    k = int(truth.attrs["impact_frame"]) + after
+    path = write_video(frames[k:], tmp_path / "late.avi", fps=30.0, quality=95)
+    out = tmp_path / "o"
+    err = _one_line_error(["track", str(path), "--fps", "1000", "--out", str(out)], capsys,
+                          "not found falling above the bed", "rises", "--start-frame N")
+    assert "ragged" not in err and "never reaches" not in err
+    # what it did find is written for a person to look at, no trajectory
+    assert (out / "late.positions.csv").exists() and not (out / "late.csv").exists()
+
+
+def test_a_projectile_of_the_backdrops_grey_is_not_replaced_by_an_ejected_grain(small):
+    # invisible in its fall, the projectile throws up grains the detector finds (the code
+    # before: "never reaches the bed", with a surface 22 px below the one found)
+    frames, _ = render_drop(small, levels=(180, 60, 110, 180))
+    r = track_frames(frames, fps=small.fps)
+    assert not r.ok and "not found falling above the bed" in r.reason, r.reason
+    m = re.search(r"in frame (\d+) at \((\d+), (\d+)\) px, ([0-9.]+) px across, rises", r.reason)
+    assert m, r.reason
+    assert float(m[4]) < 0.3 * 2 * small.radius_px  # a grain, and the message says its size
+
+
+def test_a_start_in_the_bed_says_no_fall_was_seen(grains_dark, small):
+    # pointed at the projectile 20 frames after impact, the code before asked for
+    # --px-per-cm ("never seen whole above the bed"), and given it, to "start the
+    # recording earlier": the fall was in the recording, not where it was pointed
+    frames, truth = grains_dark
+    k = int(truth.attrs["impact_frame"]) + 20
+    xy = (truth["x_px"].iat[k], truth["y_px"].iat[k])
+    for ppc in (None, small.px_per_cm):
+        r = track_frames(frames, fps=small.fps, start_frame=k, start_xy=xy, px_per_cm=ppc)
+        assert not r.ok and "already touches the bed's surface" in r.reason, r.reason
+        assert f"in frame {k} at" in r.reason and "--start-frame" in r.reason
+    # pointed at it in its fall, it tracks
+    j = 10
+    r = track_frames(frames, fps=small.fps, start_frame=j,
+                     start_xy=(truth["x_px"].iat[j], truth["y_px"].iat[j]))
+    assert r.ok, r.reason
+
+
+def test_a_surface_too_ragged_stops_and_names_the_disk_it_was_measured_against(small):
+    # the small grains of the backdrop's grey: only the large ones show the bed's top,
+    # rough by more than the projectile's radius
+    frames, truth = render_drop(small, levels=(180, 180, 60, 20))
+    r = track_frames(frames, fps=small.fps)
+    assert not r.ok and "too ragged to trust" in r.reason, r.reason
+    assert f"{2 * small.radius_px:.1f} px across, first found in frame 0" in r.reason
+    assert "--surface-y-px" in r.reason
+    # given the surface, it tracks
+    g = track_frames(frames, fps=small.fps, surface_y_px=truth.attrs["surface_y_px"])
+    assert g.ok, g.reason
+    assert g.meta["v0_m_s"] == pytest.approx(truth.attrs["v0_m_s"], rel=0.005)
 
 
 @pytest.mark.parametrize("angle", [2.5, -1.7])
