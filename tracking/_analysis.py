@@ -19,7 +19,8 @@ checks that decide whether the trajectory may be written:
   than the motion allows, or, after impact, found after a gap farther from the
   last trusted frame than its speed there carries it, is flagged ``jump``);
 - the projectile is followed to the end (frames where it is in view but not
-  found are counted);
+  found are counted), and placed in the frames before the first detection
+  whose centre the free fall's path puts in view (else a warning);
 - the centre is precise among the grains: its scatter about a local
   parabola after impact is below 0.08 px (else a warning; a bias that does not
   scatter is not seen by this check), and the disk's area radius there is
@@ -341,6 +342,17 @@ def analyse(tracker, source, opts, fps, fps_source, name, warn):
                     "frame's edge and too little of its edge in view has contrast to place it: "
                     f"those frames have no depth{' and the trajectory ends there' if after else ''}"
                     "; frame the camera to hold the whole path")
+    early = _unplaced_entry(frames, x, y, found, flags, clear, ff, surface_v, radius,
+                            (sin_t, cos_t), (tracker.h, tracker.w))
+    checks["entry"] = {"passed": not len(early), "frames": int(len(early)),
+                       "limit": "placed in every frame before the first detection whose "
+                                "centre the free fall's path puts in view"}
+    if len(early):
+        warn.append(f"{name}: in {len(early)} frame(s) before the first detection "
+                    f"({_ranges(early)}) the free fall's path puts the projectile's centre in "
+                    "view, but it was not placed there (a disk entering through the frame's "
+                    "edge, found only once more of it was in view): those frames have no "
+                    "position")
     scatter = _scatter(frames, x, y, np.isin(flags, ("ok", "low_contrast")) & (frames > k0 + 2))
     checks["precision"] = {"passed": not scatter > MAX_SCATTER, "value_px": scatter,
                            "limit": f"scatter about a smooth path after impact below "
@@ -498,6 +510,29 @@ def _depth_errors(frames, along, ff, k0, usable):
     res = _scatter(frames, np.where(np.isfinite(along), 0.0, np.nan), along, use)
     after = res / math.sqrt(1.0 - savgol_coeffs(9, 2)[4]) if np.isfinite(res) else before
     return {"centre_free_fall_px": before, "centre_after_impact_px": float(after)}
+
+
+def _unplaced_entry(frames, x, y, found, flags, clear, ff, surface_v, radius, unit, shape):
+    """Frames before the first detection, not placed, whose centre the free fall puts in view.
+
+    The fall (with g known) carried back from the fitted impact, held at its vertex before
+    the release; across gravity, the line through the first clear frames. In the region's
+    pixels, against its shape (h, w)."""
+    before = (frames < frames[int(np.argmax(found))]) & (flags == "not_found")
+    if not before.any() or clear.sum() < 2:
+        return frames[:0]
+    sin_t, cos_t = unit
+    k = frames[before].astype(float)
+    g, v0, k0 = ff.g_px_per_frame2, ff.v0_px_per_frame, ff.impact_frame
+    dk = np.maximum(k, k0 - v0 / g if g > 0 else -np.inf) - k0
+    v = surface_v - radius + v0 * dk + 0.5 * g * dk * dk  # the centre, along gravity
+    kc = frames[clear][:10]
+    uc = (x * cos_t - y * sin_t)[clear][:10]
+    u = np.polyval(np.polyfit(kc, uc, 1), k) if len(kc) >= 3 else np.full_like(k, uc.mean())
+    px, py = u * cos_t + v * sin_t, v * cos_t - u * sin_t
+    h, w = shape
+    view = (px >= -0.5) & (px <= w - 0.5) & (py >= -0.5) & (py <= h - 0.5)
+    return frames[before][view]
 
 
 def _ranges(frames) -> str:

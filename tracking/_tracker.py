@@ -17,6 +17,7 @@ returns are in the frame's.
 
 from __future__ import annotations
 
+import copy
 import functools
 import math
 import sys
@@ -120,6 +121,10 @@ class _Tracker:
             self.radius = self.radius_given
         self.sign = {"auto": 0, "dark": -1, "bright": 1}[opts.polarity]
         self.appearance = None
+        # the appearance as first learned (at each radius), for the look back: the frames
+        # before the first detection are matched against the view nearest them, not the
+        # one learned at the end of the pass, under other light (vignetting, a gradient)
+        self.first_look = None
         self.contrast = None
         self.min_contrast = 5.0
         self.history = []  # (k, x, y) of found frames
@@ -269,8 +274,7 @@ class _Tracker:
                 self._redo_pending()
         if self.appearance is None or abs(self.appearance.radius - self.radius) > 0.5:
             if flag != "edge" and ref.contrast_frac > 0.9:
-                self.appearance = Appearance(frame, ref.x, ref.y, self.radius,
-                                             contrast=self.contrast, gain=gain)
+                self._new_appearance(frame, ref, gain)
         else:
             # follow slow changes (illumination across the frame, blur, a turning mark),
             # also in a disk the frame's edge cuts (its part in view): leaving the view
@@ -453,8 +457,13 @@ class _Tracker:
         if not self.history:
             self.start_failed = "the disk there is mostly out of view"
         elif self.appearance is None:
-            self.appearance = Appearance(frame, ref.x, ref.y, self.radius,
-                                         contrast=self.contrast, gain=self._gain(frame))
+            self._new_appearance(frame, ref, self._gain(frame))
+
+    def _new_appearance(self, frame, ref, gain):
+        self.appearance = Appearance(frame, ref.x, ref.y, self.radius,
+                                     contrast=self.contrast, gain=gain)
+        if self.first_look is None or abs(self.first_look.radius - self.radius) > 0.5:
+            self.first_look = copy.deepcopy(self.appearance)
 
     def _clear_of_bed(self, s):
         """Per column, the row above which a first detection is searched: the surface
@@ -505,6 +514,11 @@ class _Tracker:
             return
         (k0, x0, y0), (k1, x1, y1), (k2, x2, y2) = (
             (r[0], r[1] - self.ox, r[2] - self.oy) for r in first)
+        # matched against the view learned nearest these frames (the one the pass ends
+        # with, under the light of the frame's other end, scored 0.48 a disk entering a
+        # vignetted frame's top that the first view scores 0.89: held-out seed 29015)
+        look = self.first_look if self.first_look is not None and abs(
+            self.first_look.radius - self.radius) <= 0.5 else self.appearance
         for k, frame in reversed(self.unseen):
             if k != self.history[0][0] - 1 or self.rows[k][0] != k:
                 break
@@ -516,7 +530,7 @@ class _Tracker:
             if (not self._radius_ok(ref) or math.hypot(ref.x - px, ref.y - py) > 3.0
                     or (ref.in_frame_frac < 0.999 and self._cut_unplaced(frame, ref, blur))):
                 break
-            score = self.appearance.quality_at(frame, ref.x, ref.y, gain=self._gain(frame))
+            score = look.quality_at(frame, ref.x, ref.y, gain=self._gain(frame))
             if not score >= self.opts.min_score:
                 break
             flag = "edge" if ref.in_frame_frac < 0.999 else "ok"

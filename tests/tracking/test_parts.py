@@ -582,3 +582,40 @@ def test_surface_found_with_half_the_threshold_states_how_far_the_whole_one_lies
         assert err < -0.5  # the ripples' bias this is about is still there
     else:
         assert abs(err) < 0.1
+
+
+@pytest.mark.parametrize("angle_deg, release", [(0.0, False), (2.0, False), (-2.5, True)])
+def test_the_frames_before_the_first_detection_in_view_by_the_fall_are_named(angle_deg,
+                                                                           release):
+    # the free fall along gravity (g known), as the analysis fits it, its centre entering
+    # the region's top edge (row -0.5) between frames, turned by the camera's angle; a drop
+    # released above the view holds there before it (carried back past the release, the
+    # parabola would come down into the view again)
+    from types import SimpleNamespace
+
+    from tracking._analysis import _unplaced_entry
+
+    g, k0, surface_v, radius = 0.4, 40.0, 200.0, 30.0
+    v0 = 12.0 if release else 16.0
+    ff = SimpleNamespace(g_px_per_frame2=g, v0_px_per_frame=v0, impact_frame=k0)
+    frames = np.arange(70)
+    dk = np.maximum(frames, k0 - v0 / g) - k0
+    v = surface_v - radius + v0 * dk + 0.5 * g * dk**2
+    u = 80.0 + 0.05 * frames  # a slow drift across gravity
+    t = np.radians(angle_deg)
+    x, y = u * np.cos(t) + v * np.sin(t), v * np.cos(t) - u * np.sin(t)
+    assert v.min() < -5 and (not release or dk[0] == dk[5])
+    found = y > radius  # whole in view: the first detection
+    flags = np.where(found, "ok", "not_found")
+    clear = found & (frames < 36)
+    unit, shape = (np.sin(t), np.cos(t)), (240, 160)
+    got = _unplaced_entry(frames, x, y, found, flags, clear, ff, surface_v, radius, unit,
+                          shape)
+    want = frames[~found & (y >= -0.5)]
+    assert 2 <= len(want) < np.argmax(found)  # some in view, some above it
+    assert list(got) == list(want)
+    # frames placed by the look back are not named
+    flags[want[-1]] = "edge"
+    got = _unplaced_entry(frames, x, y, found, flags, clear, ff, surface_v, radius, unit,
+                          shape)
+    assert list(got) == list(want[:-1])

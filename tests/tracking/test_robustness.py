@@ -201,6 +201,29 @@ def test_a_disk_leaving_through_a_vignetted_corner_is_followed_to_the_edge():
     assert err.max() < 0.15, err
 
 
+def test_a_disk_entering_a_frame_lit_unevenly_is_placed_as_it_enters():
+    """Held-out seed 29015 (illumination): 800 x 600 px at 26 px/cm, a projectile 116 px
+    across, the brightest thing in view, entering through the frame's top and leaving
+    through its bottom, under a top-to-bottom gradient of 29% and vignetting of 14%.
+
+    The frames before the first detection are looked back on once the pass is done; they
+    were matched against the appearance learned last, at the frame's other end under other
+    light, which scores the disk entering 0.48 against the 0.6 asked for (the view first
+    learned scores it 0.89): the frame whose centre had just entered the view (0.1 px
+    inside its top) was left out, 98.1% of the in-view frames with nothing said.
+    """
+    truth, r = _tracked(random_scene(29015, "illumination"))
+    d = r.trajectory.data
+    in_view = truth["in_view"].to_numpy()
+    found = d["found"].to_numpy()
+    assert found[in_view].all(), np.flatnonzero(in_view & ~found)
+    entering = found & truth["at_edge"].to_numpy() & (truth["y_px"].to_numpy() < 100)
+    assert entering.sum() >= 5
+    err = np.hypot(d["x_px"] - truth["x_px"], d["y_px"] - truth["y_px"]).to_numpy()
+    assert err[entering].max() < 0.05, err[entering]
+    assert r.meta["checks"]["entry"]["passed"]
+
+
 @pytest.mark.parametrize("seed", [1, 2])
 def test_a_column_the_edge_hardly_holds_is_fitted_with_its_neighbours(seed, monkeypatch):
     """A projectile of the grains' own grey (114.5, between grains of 112 and 117).
