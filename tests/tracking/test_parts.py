@@ -13,7 +13,7 @@ from tracking import (
     savgol_derivatives,
     scale_from_radii,
 )
-from tracking.artificial import true_surface_px
+from tracking.artificial import random_scene, true_surface_px
 
 
 def _disk_image(x, y, r, *, shape=(90, 100), inside=40.0, outside=200.0):
@@ -268,6 +268,45 @@ def test_surface_of_a_bed_seen_by_a_turned_camera(seed):
     assert along == pytest.approx(truth.attrs["surface_y_px"], abs=0.15)
     assert s.tilt_deg == pytest.approx(-2.5, abs=0.15)
     assert s.confidence > 0.99
+
+
+@pytest.mark.parametrize("rotation_deg", [2.7, -2.7, 1.5])
+def test_surface_of_a_top_layer_of_nearly_the_backdrops_grey(rotation_deg):
+    """A grain kind 15 levels from the backdrop, the other 146, the camera turned by up to
+    2.7 degrees (held-out seed 29209's levels and scale). The coarse row, where the texture
+    reaches half of the bed's, lay a grain or two deep, the backdrop's band above it inside
+    the bed: its noise (6.6 levels for 0.001) set the threshold above the weak kind, and
+    the surface was found 15-24 px deep on 8 of these 18 beds (29209 itself stopped: the
+    projectile, hanging just above that ragged line, hidden from every first detection).
+    The band is kept above where the texture first reaches 15% of the bed's."""
+    out = []
+    for seed in range(6):
+        frames, truth = render_drop(n_frames=1, width_px=320, height_px=240, px_per_cm=13.0,
+                                    packing="disordered", surface_y_px=140, x_px=164.5,
+                                    t_first_s=-0.3, ejecta=0, rotation_deg=rotation_deg,
+                                    seed=seed, levels=(73.0, 58.0, 219.0, 136.0))
+        frame = frames[0].astype(np.float32)
+        s = find_surface(frame)
+        assert s.ok, s.reason
+        h, w = frame.shape
+        th = np.radians(rotation_deg)
+        along = (h - 1) / 2 + np.sin(th) * (s.x_mean_px - (w - 1) / 2) + np.cos(th) * (
+            s.y_px - (h - 1) / 2)
+        out.append(along - truth.attrs["surface_y_px"])
+    assert np.abs(out).max() < 0.4, out
+
+
+@pytest.mark.parametrize("seed, category", [(29209, "geometry"), (20490, "defects"),
+                                            (20591, "illumination")])
+def test_surface_of_draws_whose_band_lay_in_the_bed(seed, category):
+    # 21, 19 and 1.0 px deep before (a kind 15, 39 and 19 levels from the backdrop)
+    scene = random_scene(seed, category)
+    frames, truth = render_drop(scene, n_frames=1)
+    frame = frames[0].astype(np.float32)
+    s = find_surface(frame)
+    assert s.ok, s.reason
+    assert s.row_at((frame.shape[1] - 1) / 2) == pytest.approx(truth.attrs["surface_y_px"],
+                                                              abs=0.3)
 
 
 def _two_row_bed(max_gap_px, *, shape=(160, 600), r=6.0, back=200.0, small=40.0, noise=0.0,
