@@ -368,13 +368,15 @@ class _Tracker:
         (:meth:`_look_back`).
         """
         dropped = []
+        at = {h[0]: h[1:] for h in self.history}
         for i, frame, x, y, score in self.pending:
             k, _, _, _, flag, _, _, r_first = self.rows[i]
-            ref = self._refine(frame, x, y, blur=0.0)
+            blur = self._blur(_speed_near(at, k))
+            ref = self._refine(frame, x, y, blur=blur)
             if ref is None:
                 continue
             if (abs(r_first / self.radius - 1.0) > 0.25 or not self._radius_ok(ref)
-                    or (ref.in_frame_frac < 0.999 and self._cut_unplaced(frame, ref, 0.0))):
+                    or (ref.in_frame_frac < 0.999 and self._cut_unplaced(frame, ref, blur))):
                 self.rows[i] = (k, np.nan, np.nan, False, "not_found", score, np.nan, np.nan)
                 dropped.append((k, frame))
                 continue
@@ -492,10 +494,18 @@ class _Tracker:
         if self.contrast is None or not self.clean_radii:
             self.contrast = blob.contrast
             self.min_contrast = max(0.2 * blob.contrast, 4.0 * s.noise, 5.0)
-        ref = self._refine(frame, blob.x, blob.y, blur=0.0)
+        # the motion blur from the frames found before (none for the first): a disk entering
+        # through the frame's top shows only its lower edge, and refined as if sharp that
+        # edge's blur moved it up (a disk at 12.6 px a frame, its shutter open 74% of the
+        # frame, placed 1.5-2.4 px high in five frames, on footage drawn by matplotlib's Agg)
+        blur = 0.0
+        if len(self.history) >= 2:
+            (k1, x1, y1), (k2, x2, y2) = self.history[-2:]
+            blur = self._blur(math.hypot(x2 - x1, y2 - y1) / max(k2 - k1, 1))
+        ref = self._refine(frame, blob.x, blob.y, blur=blur)
         if not self._radius_ok(ref):
             return self._record(k, "not_found")
-        self._accept(k, frame, ref, np.nan, self._gain(frame))
+        self._accept(k, frame, ref, np.nan, self._gain(frame), blur)
 
     def _look_back(self):
         """Place the projectile in the frames just before the first three found in a row.
@@ -670,6 +680,16 @@ class _Tracker:
     def positions(self):
         return pd.DataFrame(self.rows, columns=["frame", "x_px", "y_px", "found", "flag",
                                                 "score", "contrast", "radius_px"])
+
+
+def _speed_near(at, k):
+    """Speed at frame ``k``, px a frame, from the found frames beside it (``at``: frame ->
+    (x, y)); 0 where fewer than two lie within two frames of it."""
+    for a, b in ((k - 1, k + 1), (k + 1, k + 2), (k - 2, k - 1), (k, k + 1), (k - 1, k)):
+        if a in at and b in at:
+            (xa, ya), (xb, yb) = at[a], at[b]
+            return math.hypot(xb - xa, yb - ya) / (b - a)
+    return 0.0
 
 
 @functools.lru_cache(maxsize=256)
