@@ -1,0 +1,191 @@
+"""The tracker on footage rasterised by matplotlib's Agg (benchmarks/agg_footage.py).
+
+First the footage's own conventions, measured here and not taken from the renderer:
+a static disk at a random sub-pixel centre and radius comes back, by this test's
+intensity-weighted centroid, at its centre (pixel (row i, column j) centred at x = j,
+y = i) and, by its summed coverage, with its area; the grains' coverage likewise, and the
+surface row's definition against a row of grains; and, before any score, a drop with no
+bed and no defect whose v0 and impact the tracker must give to 0.05% and 0.05 frame
+(the truth's impact instant and surface row). Then a fixed sample of the
+benchmark's random draws, chosen by a rule that looks only at their size (the first
+three seeds from 1000 whose frame is at most 480 x 400 px and whose clip is at most 250
+frames), tracked and judged as the benchmark does: none may be wrong and unflagged, and
+each is held to what it was measured to achieve, with margins.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import warnings
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
+
+import agg_footage as af  # noqa: E402
+
+from tracking import TrackOptions, track_frames  # noqa: E402
+
+
+def _centroid(img):
+    """Intensity-weighted centroid ``(x, y)`` and total weight of an image, with the
+    centre of pixel (row i, column j) at x = j, y = i."""
+    yy, xx = np.mgrid[0:img.shape[0], 0:img.shape[1]]
+    w = img.astype(float)
+    return (w * xx).sum() / w.sum(), (w * yy).sum() / w.sum(), w.sum()
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_disk_stamp_centre_and_area(seed):
+    """Agg's coverage of the projectile's polygon: the centroid within 0.005 px (it comes
+    within 0.002 px), the summed coverage pi r^2 within 0.2% (within 0.1%)."""
+    rng = np.random.default_rng([seed, 77])
+    r = float(rng.uniform(12, 70))
+    x, y = rng.uniform(0, 1, 2) + [150.0, 140.0]
+    stamp = af.DiskStamp(r)
+    x0, y0, cov = stamp.coverage(x, y)
+    cx, cy, area = _centroid(cov)
+    assert abs(cx + x0 - x) < 0.005 and abs(cy + y0 - y) < 0.005
+    assert area == pytest.approx(math.pi * r * r, rel=0.002)
+
+
+def test_grain_coverage_centre_and_area():
+    """The grains' PathCollection: each grain's coverage gives its centre and area."""
+    rng = np.random.default_rng(5)
+    xy = np.array([[30.0, 30.0], [90.0, 40.0], [50.0, 95.0]]) + rng.uniform(0, 1, (3, 2))
+    radius = np.array([4.2, 9.7, 17.3])
+    large = np.array([False, True, True])
+    small, big = af.grain_coverage(0, 0, 130, 130, xy, radius, large, (64, 256))
+    cov = small + big
+    assert small[:60, :60].sum() == pytest.approx(cov[:60, :60].sum())
+    for (x, y), r in zip(xy, radius):
+        win = np.zeros_like(cov)
+        sl = (slice(int(y - r - 2), int(y + r + 3)), slice(int(x - r - 2), int(x + r + 3)))
+        win[sl] = cov[sl]
+        cx, cy, area = _centroid(win)
+        assert abs(cx - x) < 0.02 and abs(cy - y) < 0.02
+        assert area == pytest.approx(math.pi * r * r, rel=0.01)
+
+
+@pytest.mark.parametrize("seed", [3, 11])
+def test_filmed_static_disk(seed):
+    """A whole frame as :func:`agg_footage.render_drop` films it (no bed, no defect, 8
+    bits, the projectile held at rest before its release): the centroid of
+    ``level - backdrop`` is the truth's centre within 0.02 px, and its sum the disk's
+    area times the contrast within 1%."""
+    rng = np.random.default_rng([seed, 78])
+    d = af.draw(seed)
+    d = replace(d, bed=False, noise=0.0, exposure=0.0, n_sub=1, jpeg_quality=None,
+                bit_depth=8, vignetting=0.0, gradient_x=0.0, gradient_y=0.0, flicker=0.0,
+                rotation_deg=0.0, width=320, height=300, px_per_cm=float(rng.uniform(6, 14)),
+                v0_m_s=float(rng.uniform(0.5, 0.8)), surface_row=float(rng.uniform(250, 260)),
+                x_drop=float(rng.uniform(150, 170)), backdrop=200.0, projectile_level=40.0)
+    d = replace(d, t_first_s=-d.v0_m_s / af.G_M_S2 - 0.002, n_frames=1)
+    frames, truth, info = af.render_drop(d)
+    diff = d.backdrop - frames[0].astype(float)
+    cx, cy, total = _centroid(diff)
+    assert abs(cx - truth["x_px"][0]) < 0.02 and abs(cy - truth["y_px"][0]) < 0.02
+    contrast = d.backdrop - d.projectile_level
+    assert total / contrast == pytest.approx(math.pi * d.radius**2, rel=0.01)
+    # the impact's truth: the bottom at rest lies v0^2 / 2g above the surface row
+    fall = (d.v0_m_s**2 / (2 * af.G_M_S2)) / d.m_per_px
+    assert truth["y_px"][0] + d.radius == pytest.approx(d.surface_row - fall, abs=1e-9)
+
+
+def test_surface_row_definition():
+    """A level row of touching grains (tops at row 50) and one grain over them whose
+    top stands 5.3 px higher: the surface row is the mean of each column's first grain
+    (the least row of any disk in the column ``x = j``), a continuous row."""
+    r = 6.0
+    x = np.arange(0.0, 121.0, 2 * r)
+    xy = np.column_stack([np.append(x, 60.4), np.append(np.full(len(x), 56.0), 50.7)])
+    radius = np.append(np.full(len(x), r), 6.0)
+    row, tops = af.surface_row(xy, radius, 121)
+    j = np.arange(121.0)
+    u = (j + r) % (2 * r) - r  # offset from the nearest grain of the row
+    expected = 56.0 - np.sqrt(r * r - u * u)
+    over = np.abs(j - 60.4) <= 6.0
+    expected[over] = np.minimum(expected[over], 50.7 - np.sqrt(36.0 - (j[over] - 60.4) ** 2))
+    np.testing.assert_allclose(tops, expected, atol=1e-12)
+    assert row == pytest.approx(expected.mean())
+    assert expected.min() == pytest.approx(50.7 - np.sqrt(36.0 - 0.4**2))
+
+
+def _sample():
+    out = []
+    for seed in range(1000, 1400):
+        d = af.draw(seed)
+        if d.width * d.height <= 480 * 400 and d.n_frames <= 250:
+            out.append(seed)
+        if len(out) == 3:
+            return out
+    raise AssertionError("no small draws")  # pragma: no cover
+
+
+SAMPLE = _sample()
+
+# What each sampled draw was measured to give (the benchmark's judge) with the tracker at
+# 31bd9df (tracking/*.py sha1 9afac950a5c1); asserted with margins.
+MEASURED = {
+    # 368 x 456, 10 px/cm, 935 fps, v0 1.87 m/s from rest, a bed, no defect (12 bits)
+    1044: dict(outcome="meets all", rms=0.0239, v0=-0.00016, impact=-0.031, scale=0.00003),
+    # 528 x 280, 19.1 px/cm, 2726 fps, 2.80 m/s entering, a bed, turned 2.4 deg, noise
+    1099: dict(outcome="meets all", rms=0.0177, v0=-0.00002, impact=0.021, scale=-0.00001),
+    # 336 x 416, 21.6 px/cm, 1392 fps, 0.53 m/s from rest, grains 21-26 px across seen over
+    # 13 grain widths: meets all (with three warnings). At 895b515, before 31bd9df's change
+    # to the bed's coarse row, its surface was found 0.77 px deep: v0 +1.21%, the impact
+    # 0.92 frame late, flagged.
+    1115: dict(outcome="meets all", rms=0.0130, v0=-0.00039, impact=-0.030, scale=-0.00002),
+}
+
+
+def _track(frames, drop, **kw):
+    if drop.bit_depth == 12:  # as the camera's file gives it to the tracker
+        frames = frames.astype(np.float32) * np.float32(255 / 4095)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return track_frames(frames, TrackOptions(fps=drop.fps, diameter_m=af.DIAMETER_M, **kw))
+
+
+def test_truth_of_a_clean_drop():
+    """The truth's impact and v0 before anything is scored: sampled draw 1099's drop
+    (528 x 280, 19.1 px/cm, 2726 fps, 2.80 m/s, turned 2.4 degrees, 12 bits) filmed
+    with no bed and no defect, the surface row given as a user would give it:
+    the tracker's v0 within 0.05% of the truth's, its impact within 0.05 frame and its scale
+    within 0.05% (measured: +0.0015%, -0.0007 frame, +0.0015%). A pixel convention, a
+    surface row or an instant of impact off would show here first."""
+    d = replace(af.draw(1099), bed=False, noise=0.0, exposure=0.0, n_sub=1,
+                jpeg_quality=None, vignetting=0.0, gradient_x=0.0, gradient_y=0.0,
+                flicker=0.0)
+    frames, truth, info = af.render_drop(d)
+    r = _track(frames, d, surface_y_px=info["surface_y_px"])
+    assert r.ok and not r.warnings, (r.reason, r.warnings)
+    m = r.meta
+    assert abs(m["v0_m_s"] / d.v0_m_s - 1) < 0.0005
+    assert abs(m["impact_frame"] - info["impact_frame"]) < 0.05
+    assert abs(m["m_per_px"] / d.m_per_px - 1) < 0.0005
+    assert m["rotation"]["angle_deg"] == pytest.approx(d.rotation_deg, abs=0.05)
+
+
+@pytest.mark.parametrize("seed", SAMPLE)
+def test_sampled_draw(seed):
+    assert SAMPLE == sorted(MEASURED), "the sample rule picked other seeds"
+    drop = af.draw(seed)
+    frames, truth, info = af.render_drop(drop)
+    result = _track(frames, drop, **({} if drop.bed else {"surface_y_px": info["surface_y_px"]}))
+    r = af.judge(result, truth[["x_px", "y_px"]].to_numpy(), truth["in_view"].to_numpy(),
+                 v0=drop.v0_m_s, impact_frame=info["impact_frame"], m_per_px=drop.m_per_px,
+                 fps=drop.fps, target=drop.target)
+    got = af.outcome(r)
+    assert got != "wrong, unflagged", r
+    want = MEASURED[seed]
+    assert got == want["outcome"], r
+    assert r["tracked"] >= 0.99
+    assert r["rms_px"] <= max(1.5 * want["rms"], want["rms"] + 0.01)
+    assert r["v0_rel"] == pytest.approx(want["v0"], abs=0.001)
+    assert r["impact_frames"] == pytest.approx(want["impact"], abs=0.1)
+    assert r["scale_rel"] == pytest.approx(want["scale"], abs=0.0005)
