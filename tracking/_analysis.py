@@ -222,7 +222,7 @@ def analyse(tracker, source, opts, fps, fps_source, name, warn):
 
     # gravity's direction: from the frames clear above the (tilted) surface line
     line = surf.row_at(np.where(np.isfinite(x), x, surf.x_mean_px))
-    guard = max(2.0, 2 * surf.roughness_px)
+    guard = surf.guard_px
     clear = fit_rows & (y + radius < line - guard)
     first_in = np.flatnonzero(found & (y + radius >= line))
     if len(first_in):
@@ -582,7 +582,7 @@ def _not_falling(pos, found, tracker, name):
     k = pos["frame"].to_numpy()[found]
     x = pos["x_px"].to_numpy()[found] - tracker.ox
     y = pos["y_px"].to_numpy()[found] - tracker.oy
-    guard = max(2.0, 2 * surf.roughness_px)
+    guard = surf.guard_px
     touches = y + r >= surf.row_at(x) - guard
     n_pre = int(np.argmax(touches)) if touches.any() else len(k)
     where = (f"in frame {int(k[0])} at ({x[0] + tracker.ox:.0f}, {y[0] + tracker.oy:.0f}) px, "

@@ -252,7 +252,7 @@ class _Tracker:
         if not settled:
             # refined with a provisional radius: keep the frame to redo it once settled
             self.pending.append((len(self.rows) - 1, frame.copy(), ref.x, ref.y, score))
-        clear = ref.y + R < self.surface.row_at(ref.x) - max(2.0, 2 * self.surface.roughness_px)
+        clear = ref.y + R < self.surface.row_at(ref.x) - self.surface.guard_px
         if flag == "ok" and clear and ref.contrast_frac > _BLUR_CONTRAST:
             # also where under 90% of the edge has contrast: until the blur is measured the
             # band is as wide as a whole frame's motion, and compression's ringing and noise

@@ -86,6 +86,12 @@ class Surface:
     def __bool__(self):
         return self.ok
 
+    @property
+    def guard_px(self) -> float:
+        """How far above the surface line a disk's bottom must be to count as clear of the
+        bed (in free fall): twice the roughness, at least 2 px."""
+        return max(2.0, 2 * self.roughness_px)
+
     def row_at(self, x):
         """Row of the fitted surface line at column ``x``, px."""
         return self.y_px + math.tan(math.radians(self.tilt_deg)) * (x - self.x_mean_px)
