@@ -575,8 +575,9 @@ def _not_falling(pos, found, tracker, name):
     thrown up, or the projectile already in the bed, in a recording that begins after the
     impact or in which the falling disk is the backdrop's grey) fails the later checks for
     reasons that name the wrong cause (the surface measured against a grain's radius,
-    gravity's direction from an ejected grain's rise). Two things say so at once: the first
-    frame found already touches the surface, or the frames found before touching it rise."""
+    gravity's direction from an ejected grain's rise). Three things say so at once: the first
+    frame found already touches the surface, the frames found before touching it rise, or
+    what was found was seen in under three frames, none near the surface."""
     surf = tracker.surface
     r = tracker.blob_radius or tracker.radius or 0.0
     k = pos["frame"].to_numpy()[found]
@@ -597,6 +598,12 @@ def _not_falling(pos, found, tracker, name):
                 f"thing followed, {where}, already touches the bed's surface ({found_at}): "
                 + ("check --surface-y-px, or it is " if given else "")
                 + f"a grain, or the projectile after the impact; {hint}")
+    if n_pre == len(k) < 3:
+        # seen once or twice and never near the bed: no fall to measure (a recording begun
+        # 10 frames after the impact, a grain thrown up found in one frame)
+        return (f"{name}: the projectile was not found falling above the bed: the only thing "
+                f"followed, {where}, was found in {len(k)} frame{'s' if len(k) > 1 else ''} "
+                f"and never near the surface ({surf.describe()}): no fall to measure; {hint}")
     if n_pre >= 3:
         slope = np.polyfit(k[:n_pre], y[:n_pre], 1)[0]
         rise = -slope * (k[n_pre - 1] - k[0])

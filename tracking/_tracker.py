@@ -28,7 +28,7 @@ import pandas as pd
 from tqdm import tqdm
 
 from granimpact.errors import InputError
-from tracking.calibrate import find_surface, given_surface
+from tracking.calibrate import _TOP_CLIPPED, find_surface, given_surface
 from tracking.detect import Appearance, find_blob, radius_at
 from tracking.frames import FrameSource
 from tracking.options import TrackOptions
@@ -400,14 +400,21 @@ class _Tracker:
         self._ref = frame[::8, ::8].copy()
         self._ref_ok = self._ref > 5.0
         if self.opts.surface_y_px is None:
-            s = find_surface(frame)
+            # the search is moved up over a coarse bed's highest grains only once a
+            # projectile in view is set aside: hanging just above such a bed, its own
+            # columns' bottom would count as grains at the search's first row, and moved
+            # up for them the search takes it for the bed's top
+            s = find_surface(frame, move_up=False)
             if s.ok:
                 # leave out the projectile's columns if it is already in view
-                blob = find_blob(frame, bottom_row=self._clear_of_bed(s), polarity=self.sign)
+                blob = self._first_blob(frame, s)
                 if blob is not None:
                     s2 = find_surface(frame, exclude_x=(blob.x - blob.radius - 3,
                                                         blob.x + blob.radius + 3),
                                       below_y=blob.y + blob.radius + 4)
+                    s = s2 if s2.ok else s
+                elif s.top_clipped > _TOP_CLIPPED:
+                    s2 = find_surface(frame)
                     s = s2 if s2.ok else s
             if not s.ok:
                 roi = f" inside --roi {','.join(map(str, self.opts.roi))}" if self.opts.roi else ""
@@ -467,19 +474,32 @@ class _Tracker:
         if self.first_look is None or abs(self.first_look.radius - self.radius) > 0.5:
             self.first_look = copy.deepcopy(self.appearance)
 
-    def _clear_of_bed(self, s):
+    def _clear_of_bed(self, s, n_rough=3.0):
         """Per column, the row above which a first detection is searched: the surface
         line (tilted as found) less three times its roughness, at least 4 px. Column by
         column, so that on a turned camera a slow drop hanging just above the bed's low
         side is searched for where it is."""
-        clear = max(4.0, 3.0 * s.roughness_px)
+        clear = max(4.0, n_rough * s.roughness_px)
         return s.row_at(np.arange(self.w, dtype=np.float64)) - clear
+
+    def _first_blob(self, frame, s, **kw):
+        """A first detection above the bed (:func:`find_blob` above :meth:`_clear_of_bed`);
+        on a ragged bed, where none is found there, above twice the roughness, the
+        clearance that counts a disk as in free fall (:attr:`Surface.guard_px`): a slow
+        drop hanging just above a bed of coarse grains (roughness 11 px) lies within
+        three roughnesses of its surface (agg_footage seed 137: 32 px above the line, the
+        clearance 33 px). A grain standing that high is joined to the bed below it, and
+        passed over."""
+        blob = find_blob(frame, bottom_row=self._clear_of_bed(s), polarity=self.sign, **kw)
+        if blob is None and s.roughness_px > 2.0:
+            blob = find_blob(frame, bottom_row=self._clear_of_bed(s, 2.0),
+                             polarity=self.sign, **kw)
+        return blob
 
     def _acquire(self, k, frame):
         s = self.surface
         max_r = 1.25 * self.radius_given if self.radius_given else 0.3 * self.w
-        blob = find_blob(frame, bottom_row=self._clear_of_bed(s), polarity=self.sign,
-                         max_radius=max_r)
+        blob = self._first_blob(frame, s, max_radius=max_r)
         if blob is None:
             if not self.history:
                 # kept to look back once the projectile is found: a disk entering through

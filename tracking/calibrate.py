@@ -59,6 +59,9 @@ class Surface:
         grain kind lies near it (:func:`find_surface`): how far the two
         searches' rows lie apart, px (0 otherwise). Neither is known to be the
         bed's: compression's ripples above the grains cross the lower threshold.
+    top_clipped : float
+        Share of the columns whose first grain lies at the search's first
+        row (the search moved up where it was more than 5%).
     correlation_columns : float
         Columns over which neighbouring tops are alike (the integrated
         autocorrelation time of their residuals about the line, at least 1):
@@ -80,6 +83,7 @@ class Surface:
     threshold: float = float("nan")
     near_threshold: float = 0.0
     threshold_spread_px: float = 0.0
+    top_clipped: float = 0.0
     correlation_columns: float = 1.0
     reason: str = ""
 
@@ -113,6 +117,11 @@ _REL_THRESH = 0.1
 backdrop below the bed's first rows) that a pixel's difference must exceed to count as
 grain; at 5%, noise and compression cross it above the bed."""
 
+_TOP_CLIPPED = 0.05
+"""Largest share of the columns whose first grain lies at the search's first row before the
+search is moved up (:func:`_find_surface`); on noisy or compressed frames where 6-9% are,
+the noise's, moving up does not halve them, and is not kept."""
+
 _HIDDEN_PX = 3.0
 """Rise of the surface found with half the threshold beyond which the first search missed a
 whole layer of a faint grain kind (:func:`find_surface`), px."""
@@ -122,7 +131,7 @@ _NEAR_SHARE = 0.06
 surface is found again with half the threshold (:func:`find_surface`)."""
 
 
-def find_surface(frame, *, exclude_x=None, below_y=None, top_rows=None):
+def find_surface(frame, *, exclude_x=None, below_y=None, top_rows=None, move_up=True):
     """Find the bed's initial surface in a frame (backdrop above, grains below).
 
     Where the surface found is tilted (a camera turned by a degree or more), it is
@@ -159,23 +168,38 @@ def find_surface(frame, *, exclude_x=None, below_y=None, top_rows=None):
     0.01 px deep), and which is right cannot be told from the frame: the two
     rows' distance is returned as ``threshold_spread_px``, which the tracking
     adds to the row's stated error.
+
+    A bed of coarse grains (a third of the projectile across) scraped level
+    leaves its highest grains standing above the row where the search for the
+    columns' tops begins, 25 rows above the coarse row; their columns were
+    dropped and the surface found 1.7-6.2 px deep (footage drawn by
+    matplotlib's Agg, ``benchmarks/agg_footage.py``). Where more than
+    :data:`_TOP_CLIPPED` of the columns' first grain lies at that row on a
+    level frame (or on the level frame of a tilted one, whose high side's
+    grains stand above the search too), the search is moved up for those
+    columns (``move_up``, :func:`_find_surface`). The tracker asks for that only
+    with the projectile's columns set aside, or with none in view: hanging
+    just above such a bed, its bottom would be taken for the bed's top.
     """
     kw = dict(exclude_x=exclude_x, below_y=below_y, top_rows=top_rows)
-    s, low = _find_surface(frame, **kw, rel_thresh=(_REL_THRESH, 0.5 * _REL_THRESH))
+    rels = (_REL_THRESH, 0.5 * _REL_THRESH)
+    s, rel, near = _either(_find_surface(frame, **kw, move_up=False, rel_thresh=rels))
     if not s.ok:
         return s
-    rel = _REL_THRESH
-    hidden = low.ok and s.y_px - low.y_px > _HIDDEN_PX and low.roughness_px <= s.roughness_px
-    near = low.ok and s.near_threshold >= _NEAR_SHARE and not hidden
-    if near or hidden:
-        # a kind near the threshold, seen in some columns only, or a whole layer missed;
-        # where only the former, the half threshold may instead have found compression's
-        # ripples above the grains (held-out seed 19052, JPEG at quality 59: 1.14 px high,
-        # the whole threshold's 0.01 px deep), and the two rows' distance is stated
-        spread = abs(s.y_px - low.y_px) if near else 0.0
-        s, rel = replace(low, threshold_spread_px=spread), 0.5 * _REL_THRESH
     h, w = frame.shape
     slope = math.tan(math.radians(s.tilt_deg))
+    if abs(slope) * 0.5 * w <= _SHEAR_PX and move_up and s.top_clipped > _TOP_CLIPPED:
+        # level: where a coarse bed's highest grains stand above the search, again with the
+        # search moved up (on a tilted frame, the high side's grains stand above it too,
+        # which the level frame below sets right: moved up there instead, the search found
+        # the surface 2.9 px high on held-out seed 29209). Its tilt may then call for the
+        # level frame (agg_footage seed 15, turned 1.3 degrees: -0.19 degree found, -0.62
+        # moved up, the row 3.2 and 0.7 px deep, on the level frame 0.06 px)
+        up, rel_up, near_up = _either(_find_surface(frame, **kw, move_up=True,
+                                                    rel_thresh=rels))
+        if up.ok:
+            s, rel, near = up, rel_up, near_up
+            slope = math.tan(math.radians(s.tilt_deg))
     if abs(slope) * 0.5 * w <= _SHEAR_PX:
         return s
     xs = np.arange(w, dtype=np.float32)
@@ -187,7 +211,7 @@ def find_surface(frame, *, exclude_x=None, below_y=None, top_rows=None):
     if below_y is not None and exclude_x is not None:
         below_y = below_y - slope * (0.5 * (exclude_x[0] + exclude_x[1]) - s.x_mean_px)
     both = _find_surface(level, exclude_x=exclude_x, below_y=below_y, top_rows=top_rows,
-                         rel_thresh=(_REL_THRESH, 0.5 * _REL_THRESH))
+                         move_up=move_up, rel_thresh=rels)
     s2 = both[0] if rel == _REL_THRESH else both[1]
     if not s2.ok:
         return s
@@ -201,7 +225,25 @@ def find_surface(frame, *, exclude_x=None, below_y=None, top_rows=None):
                    tilt_deg=math.degrees(math.atan(slope2)), threshold_spread_px=spread)
 
 
-def _find_surface(frame, *, exclude_x=None, below_y=None, top_rows=None,
+def _either(pair):
+    """Of the searches at the whole and at half the threshold (:func:`find_surface`), the
+    one kept, its threshold, and whether a kind near the threshold decided it."""
+    s, low = pair
+    if not s.ok:
+        return s, _REL_THRESH, False
+    hidden = low.ok and s.y_px - low.y_px > _HIDDEN_PX and low.roughness_px <= s.roughness_px
+    near = low.ok and s.near_threshold >= _NEAR_SHARE and not hidden
+    if near or hidden:
+        # a kind near the threshold, seen in some columns only, or a whole layer missed;
+        # where only the former, the half threshold may instead have found compression's
+        # ripples above the grains (held-out seed 19052, JPEG at quality 59: 1.14 px high,
+        # the whole threshold's 0.01 px deep), and the two rows' distance is stated
+        spread = abs(s.y_px - low.y_px) if near else 0.0
+        return replace(low, threshold_spread_px=spread), 0.5 * _REL_THRESH, near
+    return s, _REL_THRESH, near
+
+
+def _find_surface(frame, *, exclude_x=None, below_y=None, top_rows=None, move_up=True,
                   rel_thresh=(_REL_THRESH,)):
     """One search for the surface (:func:`find_surface`), with the coarse row level, for
     each of the thresholds ``rel_thresh`` (the texture, the coarse row and the backdrop
@@ -225,6 +267,11 @@ def _find_surface(frame, *, exclude_x=None, below_y=None, top_rows=None,
     top_rows : int, optional
         Rows at the top of the frame that show only the backdrop (default: the
         top 5%, at least 3).
+    move_up : bool
+        Whether the band and the search are moved up (20 rows at a time, at
+        most three times) where more than 5% of the columns' first grain lies
+        at the search's first row (:data:`_TOP_CLIPPED`), kept where that at
+        least halves those columns; only those columns are searched higher.
     rel_thresh : tuple of float
         Shares of the bed's strong contrasts a pixel's difference must exceed
         to count as grain (:data:`_REL_THRESH`), one search each.
@@ -252,13 +299,15 @@ def _find_surface(frame, *, exclude_x=None, below_y=None, top_rows=None,
        vignetting or a gradient moves the backdrop by a few grey levels
        between that band and the bed, as much as the threshold below on a
        compressed frame, which then finds a column's top in the backdrop
-       above it. A pixel belongs to the bed when it differs from its
-       column's backdrop by more than six noise deviations of the smoothed
-       backdrop (and at least 4 grey levels, and ``rel_thresh`` of the bed's
-       strong contrasts, the 90th percentile of the difference below the
-       coarse row: at 5%, noise and compression cross the threshold above
-       the bed; a grain kind near the threshold is :func:`find_surface`'s
-       to handle), in this row and the next (JPEG rings above the grains'
+       above it. In columns where three of the band's rows are edges of the
+       bed's texture (grains reach into it) both come from the columns on
+       either side, as in the projectile's (``exclude_x``). A pixel belongs
+       to the bed when it differs from its column's backdrop by more than six
+       noise deviations of the smoothed backdrop (and at least 4 grey levels,
+       and ``rel_thresh`` of the bed's strong contrasts, the 90th percentile
+       of the difference below the coarse row: at 5%, noise and compression
+       cross the threshold above the bed; a grain kind near the threshold is
+       :func:`find_surface`'s to handle), in this row and the next (JPEG rings above the grains'
        tops by about the threshold, a ripple a row high).
     3. In each column the top is where the profile crosses half-way between
        the backdrop and the first grain it meets (whatever that grain's tone),
@@ -272,10 +321,34 @@ def _find_surface(frame, *, exclude_x=None, below_y=None, top_rows=None,
     prep = _backdrop(frame, exclude_x=exclude_x, top_rows=top_rows)
     if isinstance(prep, Surface):
         return [prep] * len(rel_thresh)
-    return [_tops_at(frame, prep, rel, below_y=below_y) for rel in rel_thresh]
+    out, clipped = zip(*(_tops_at(frame, prep, rel, below_y=below_y) for rel in rel_thresh))
+    # a bed whose highest tops stand above the search's first row (coarse grains, a ragged
+    # top: those columns' first grain lies at that row, and they were dropped, 10-21% of
+    # the columns, the surface found 2-6.5 px deep on footage drawn by matplotlib's Agg):
+    # the backdrop's band and the search moved up 20 rows, kept where that at least halves
+    # the columns found at the first row (to none, on those beds; on noisy or compressed
+    # frames where 6-9% are, the noise's, moving up does not, and found ripples higher up).
+    # Only the columns found at the first row are searched higher: in the others what
+    # lies above that row does not reach down to it and is not the bed (a projectile
+    # hanging just above the bed, whose bottom the moved search would take for its top)
+    ceiling = np.full(frame.shape[1], _search_start(prep))
+    for _ in range(3 if move_up else 0):
+        if not out[0].ok or out[0].top_clipped <= _TOP_CLIPPED:
+            break
+        up = _backdrop(frame, exclude_x=exclude_x, top_rows=top_rows,
+                       y_c_max=prep["y_c"] - 20)
+        if isinstance(up, Surface):
+            break
+        ceil_up = np.where(clipped[0], _search_start(up), ceiling)
+        moved, clipped_up = zip(*(_tops_at(frame, up, rel, below_y=below_y, ceiling=ceil_up)
+                                  for rel in rel_thresh))
+        if not moved[0].ok or moved[0].top_clipped > 0.5 * out[0].top_clipped:
+            break
+        prep, out, clipped, ceiling = up, moved, clipped_up, ceil_up
+    return list(out)
 
 
-def _backdrop(frame, *, exclude_x=None, top_rows=None):
+def _backdrop(frame, *, exclude_x=None, top_rows=None, y_c_max=None):
     """What :func:`_find_surface` finds whatever the threshold (steps 1 and 2 of its
     notes): a dict of what the search for the tops needs, or a false :class:`Surface`
     saying why there is none."""
@@ -312,6 +385,8 @@ def _backdrop(frame, *, exclude_x=None, top_rows=None):
         return fail("no row where the bed's texture begins; pass --surface-y-px",
                     texture_ratio=ratio)
     y_c = int(np.argmax(run)) + top_rows
+    if y_c_max is not None:
+        y_c = min(y_c, int(y_c_max))
     # the backdrop's band (below) must lie above the bed: where the top layer is a grain
     # kind of nearly the backdrop's grey, the half-way texture is reached only a grain or
     # two deep (held-out seed 29209, turned 2.7 degrees, a kind 15 levels from the
@@ -331,6 +406,17 @@ def _backdrop(frame, *, exclude_x=None, top_rows=None):
     if b1 - b0 < 3:
         return fail(f"the bed's texture begins at row {y_c}, too near the top to see the "
                     "backdrop above it; pass --surface-y-px", texture_ratio=ratio)
+    # columns where grains reach into the band (a coarse bed's highest grains, on a turned
+    # camera a whole side's): its median there is partly theirs and its change down the
+    # column (below) theirs too, carried on by tens of levels (agg_footage seed 137: the
+    # backdrop's model 245-259 at the bed where it is 198, the top layer's light grains of
+    # 226 missed, the surface 12 px deep, its roughness 23 px): those columns' backdrop is
+    # the band's beside them, like the projectile's. A column counts as reached where three
+    # of its band's rows are edges of the bed's texture (noise: under 1% of a row's pixels)
+    edges = np.count_nonzero(gmag[b0:b1] > level, axis=0)
+    clean = keep_cols & (edges < 3)
+    if np.count_nonzero(clean) < 0.3 * np.count_nonzero(keep_cols):
+        clean = keep_cols
     back = np.median(sm[b0:b1], axis=0).astype(np.float32)
     back = cv2.medianBlur(back.reshape(1, -1), 5).ravel()
     back = _running_median(back, 15)
@@ -341,14 +427,14 @@ def _backdrop(frame, *, exclude_x=None, top_rows=None):
     grad = (np.median(sm[mid:b1], axis=0) - np.median(sm[b0:mid], axis=0)) / (
         0.5 * (b1 - b0))
     grad = _running_median(grad.astype(np.float32), 31)
-    if not keep_cols.all():  # the projectile's columns: the backdrop beside them
-        back[~keep_cols] = np.interp(cols[~keep_cols], cols[keep_cols], back[keep_cols])
-        grad[~keep_cols] = np.interp(cols[~keep_cols], cols[keep_cols], grad[keep_cols])
+    if not clean.all():  # the projectile's columns and the reached: the backdrop beside them
+        back[~clean] = np.interp(cols[~clean], cols[clean], back[clean])
+        grad[~clean] = np.interp(cols[~clean], cols[clean], grad[clean])
     level_px = float(np.median(back))
     back = back[None, :] + grad[None, :] * (
         np.arange(h, dtype=np.float32)[:, None] - np.float32(0.5 * (b0 + b1 - 1)))
     d = np.abs(sm - back)
-    band = d[b0:b1, keep_cols]
+    band = d[b0:b1, clean]
     noise = 1.4826 * float(np.median(np.abs(band - np.median(band))))
     raw_noise = 1.4826 * float(np.median(np.abs(np.diff(frame[b0:b1], axis=1)))) / np.sqrt(2)
     below = d[y_c:min(h, y_c + max(10, int(0.1 * h))), keep_cols]
@@ -357,8 +443,10 @@ def _backdrop(frame, *, exclude_x=None, top_rows=None):
                 level_px=level_px)
 
 
-def _tops_at(frame, prep, rel_thresh, *, below_y=None):
-    """The search for the columns' tops of :func:`_find_surface`, at one threshold."""
+def _tops_at(frame, prep, rel_thresh, *, below_y=None, ceiling=None):
+    """The search for the columns' tops of :func:`_find_surface`, at one threshold: the
+    :class:`Surface` and which columns' first grain lies at the search's first row (or at
+    ``ceiling``, per column, the row above which nothing is searched where it is lower)."""
     h, w = frame.shape
     keep_cols, y_c, b0, b1, back = (prep[k] for k in ("keep_cols", "y_c", "b0", "b1", "back"))
     noise, raw_noise, ratio = prep["noise"], prep["raw_noise"], prep["ratio"]
@@ -372,21 +460,26 @@ def _tops_at(frame, prep, rel_thresh, *, below_y=None):
     else:
         sd = frame - back
         d = np.abs(sd)
-    start = max(b0, y_c - 25)
+    start = _search_start(prep)
     hit = _two_rows(d[start:] > thresh)
     searched = keep_cols.copy()
+    floor = np.full(w, start)
     if below_y is not None and not keep_cols.all():
-        low = int(math.ceil(below_y))
-        hit[:max(low - start, 0), ~keep_cols] = False
+        floor[~keep_cols] = max(start, int(math.ceil(below_y)))
         searched[:] = True
+    if ceiling is not None:
+        floor = np.maximum(floor, ceiling)
+    hit[np.arange(start, h)[:, None] < floor[None, :]] = False
     any_col = hit.any(axis=0)
     first = np.argmax(hit, axis=0) + start
-    floor = np.where(keep_cols, start, start if below_y is None else max(start, low))
+    first[~any_col] = h
+    clipped = any_col & searched & (first <= floor)
     use = np.flatnonzero(any_col & searched & (first > floor) & (first < h - 3))
+    top_clipped = float(np.sum(clipped)) / w
     if len(use) < 0.3 * w:
         return Surface(ok=False, reason="too few image columns show the bed's top; pass "
                        "--surface-y-px", texture_ratio=ratio, noise=raw_noise,
-                       threshold=thresh)
+                       threshold=thresh), clipped
     band = sd[b0:b1, keep_cols]
     sd_noise = 1.4826 * float(np.median(np.abs(band - np.median(band))))
     tops, levels = _column_tops(sd, d, first[use], use, start, thresh, noise=sd_noise)
@@ -403,7 +496,13 @@ def _tops_at(frame, prep, rel_thresh, *, below_y=None):
                    x_mean_px=float(xs.mean()), confidence=float(len(tops)) / w,
                    texture_ratio=ratio, background=prep["level_px"],
                    noise=raw_noise, threshold=thresh,
-                   near_threshold=float(np.mean(levels[keep] < 1.5 * thresh)))
+                   near_threshold=float(np.mean(levels[keep] < 1.5 * thresh)),
+                   top_clipped=top_clipped), clipped
+
+
+def _search_start(prep):
+    """First row of the search for the columns' tops: 25 rows above the coarse row."""
+    return max(prep["b0"], prep["y_c"] - 25)
 
 
 def _column_tops(sd, d, first, cols, start, thresh, *, noise=0.0, depth=5, passes=2):

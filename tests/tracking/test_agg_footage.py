@@ -189,3 +189,43 @@ def test_sampled_draw(seed):
     assert r["v0_rel"] == pytest.approx(want["v0"], abs=0.001)
     assert r["impact_frames"] == pytest.approx(want["impact"], abs=0.1)
     assert r["scale_rel"] == pytest.approx(want["scale"], abs=0.0005)
+
+
+# Beds of coarse grains (11-20 px in radius, a third of the projectile across), poured and
+# scraped: the surface row the code at 443487b found on their first frames, px deep. The
+# search for the columns' tops began below their highest grains, whose columns were
+# dropped (the line fitted to 71-90% of the columns); on 137, turned 1.3 degrees, the high
+# side's grains reached into the backdrop's band, whose change down the columns was then
+# theirs, and the top layer's light grains were taken for the backdrop.
+COARSE_BEFORE = {15: 6.18, 19: 2.06, 78: 5.07, 124: 1.73, 183: 3.19, 137: 12.49}
+
+
+@pytest.mark.parametrize("seed", sorted(COARSE_BEFORE))
+def test_surface_of_coarse_beds(seed):
+    from tracking import find_surface
+
+    drop = replace(af.draw(seed), n_frames=1)
+    frames, _, info = af.render_drop(drop)
+    frame = frames[0].astype(np.float32)
+    if drop.bit_depth == 12:
+        frame *= np.float32(255 / 4095)
+    s = find_surface(frame)
+    assert s.ok, s.reason
+    assert s.roughness_px > 8.0  # the draws are what they were chosen for
+    err = s.row_at((frame.shape[1] - 1) / 2) - info["surface_y_px"]
+    assert abs(err) < 0.3, (err, COARSE_BEFORE[seed], s.describe())
+
+
+def test_slow_drop_hanging_just_above_a_coarse_bed():
+    """Seed 137: released from rest 32 px above a bed of grains 11 px rough (the surface
+    line): within three roughnesses of it, where a first detection was searched for. The
+    code before stopped ("not found in any of the 63 frames")."""
+    drop = af.draw(137)
+    frames, truth, info = af.render_drop(drop)
+    assert drop.start == "rest" and drop.v0_m_s < 0.6
+    result = _track(frames, drop)
+    r = af.judge(result, truth[["x_px", "y_px"]].to_numpy(), truth["in_view"].to_numpy(),
+                 v0=drop.v0_m_s, impact_frame=info["impact_frame"], m_per_px=drop.m_per_px,
+                 fps=drop.fps, target=drop.target)
+    assert af.outcome(r) == "meets all", r
+    assert abs(r["v0_rel"]) < 0.002 and abs(r["impact_frames"]) < 0.2, r

@@ -123,7 +123,9 @@ def test_a_recording_that_begins_after_the_impact_says_no_fall_was_seen(
     path = write_video(frames[k:], tmp_path / "late.avi", fps=30.0, quality=95)
     out = tmp_path / "o"
     err = _one_line_error(["track", str(path), "--fps", "1000", "--out", str(out)], capsys,
-                          "not found falling above the bed", "rises", "--start-frame N")
+                          "not found falling above the bed", "--start-frame N")
+    # what was followed: a grain rising, or one seen too briefly to be a fall
+    assert "rises" in err or re.search(r"found in [12] frames? and never near", err), err
     assert "ragged" not in err and "never reaches" not in err
     # what it did find is written for a person to look at, no trajectory
     assert (out / "late.positions.csv").exists() and not (out / "late.csv").exists()
