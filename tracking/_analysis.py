@@ -306,6 +306,17 @@ def analyse(tracker, source, opts, fps, fps_source, name, warn):
     # the surface row's share of v0's error: a slow drop meets the bed slowly, so a given
     # error of the row moves the instant of impact, and v0 with it, the more
     v0_surface_err = ff.g_px_per_frame2 * surf_err / ff.v0_px_per_frame * mpp * fps
+    pivot = _pivot_shift(surf, grav, x, clear, radius)
+    meta["surface_pivot_shift_px"] = pivot
+    if pivot > _PIVOT_PX and pivot / ff.v0_px_per_frame > 0.5:
+        warn.append(
+            f"{name}: the instant of impact rests on gravity's direction: the bed's surface "
+            f"is tilted {surf.tilt_deg:+.2f} deg where the free fall points "
+            f"{grav.angle_deg:+.2f} deg from the image's vertical (a level bed would be "
+            f"tilted {-grav.angle_deg:+.2f} deg), and where the projectile meets it the two "
+            f"put the surface {pivot:.2f} px apart along gravity, "
+            f"{pivot / ff.v0_px_per_frame:.1f} frame(s) of the impact; --rotation-deg sets "
+            "the angle where it is known")
 
     flags = pos["flag"].to_numpy().astype(object)
     radii = pos["radius_px"].to_numpy()
@@ -565,6 +576,43 @@ def _never_found(tracker, opts, name, n):
     return (f"{name}: the projectile was not found in any of the {n} frames{where}; the "
             f"detector looked for {expect}. Check --px-per-cm and --diameter-cm, or point at "
             "it with --start-frame N --start-xy X,Y")
+
+
+_PIVOT_PX = 0.5
+"""How far apart along gravity the surface line and the level through its centre may lie
+where the projectile meets the bed before the impact's instant is warned of
+(:func:`_pivot_shift`), px."""
+
+
+def _pivot_shift(surf, grav, x, clear, radius):
+    """How far apart along gravity, where the projectile meets the bed, the surface line
+    found and the level (perpendicular to gravity) through the line's centre lie, px.
+
+    The depth is measured along gravity from the line's centre (its point at the columns'
+    mean), as if the bed were level; where the line's tilt and the free fall's direction
+    disagree, the line at the impact's column is elsewhere by this much, and which of the
+    two is right the frames do not say (a gravity 0.21 degree off put it 0.9 px off, the
+    impact 2.06 frames early, for a drop 250 px from the centre: agg_footage seed 230; the
+    surface's depth taken at the impact's column instead, the tilt's own errors moved v0
+    by up to 0.75% on beds turned 3 degrees). 0 where the surface is given or gravity's
+    direction is, or where the two agree within twice their errors."""
+    if not surf.n_columns or grav.source in ("given", "none") or not clear.any():
+        return 0.0
+    # the two disagree beyond their errors: the line's slope from columns spread over the
+    # frame's width (n of them, neighbours alike over the correlation length), the fall's
+    # angle as fitted; on a narrow bed of coarse grains the line's tilt is 1-2 degrees
+    # uncertain (a test draw, 336 px wide, grains 21-26 px across: +1.59 degrees found
+    # where the fall says +0.03), and then the level through its centre is the reading
+    width = surf.n_columns / max(surf.confidence, 1e-9)
+    n_eff = max(surf.n_columns / max(surf.correlation_columns, 1.0), 2.0)
+    tilt_err = math.degrees(surf.roughness_px * math.sqrt(12.0 / n_eff) / width)
+    angle_err = grav.angle_err_deg if math.isfinite(grav.angle_err_deg) else 0.0
+    if abs(grav.angle_deg + surf.tilt_deg) <= 2.0 * math.hypot(tilt_err, angle_err):
+        return 0.0
+    sin_t, cos_t = grav.unit()
+    x_hit = float(np.median(x[clear][-3:])) + radius * sin_t
+    return abs((x_hit - surf.x_mean_px) * (sin_t + math.tan(math.radians(surf.tilt_deg))
+                                            * cos_t))
 
 
 def _not_falling(pos, found, tracker, name):

@@ -119,8 +119,11 @@ grain; at 5%, noise and compression cross it above the bed."""
 
 _TOP_CLIPPED = 0.05
 """Largest share of the columns whose first grain lies at the search's first row before the
-search is moved up (:func:`_find_surface`); on noisy or compressed frames where 6-9% are,
-the noise's, moving up does not halve them, and is not kept."""
+search is moved up (:func:`_find_surface`)."""
+
+_CLIP_KEEP = 0.5
+"""The search moved up is kept where it leaves at most this share of the columns whose first
+grain lay at its first row (:func:`_find_surface`)."""
 
 _HIDDEN_PX = 3.0
 """Rise of the surface found with half the threshold beyond which the first search missed a
@@ -270,8 +273,9 @@ def _find_surface(frame, *, exclude_x=None, below_y=None, top_rows=None, move_up
     move_up : bool
         Whether the band and the search are moved up (20 rows at a time, at
         most three times) where more than 5% of the columns' first grain lies
-        at the search's first row (:data:`_TOP_CLIPPED`), kept where that at
-        least halves those columns; only those columns are searched higher.
+        at the search's first row (:data:`_TOP_CLIPPED`), while each move
+        lessens those columns, and kept where in the end it has at least halved
+        them; only those columns are searched higher.
     rel_thresh : tuple of float
         Shares of the bed's strong contrasts a pixel's difference must exceed
         to count as grain (:data:`_REL_THRESH`), one search each.
@@ -323,18 +327,22 @@ def _find_surface(frame, *, exclude_x=None, below_y=None, top_rows=None, move_up
         return [prep] * len(rel_thresh)
     out, clipped = zip(*(_tops_at(frame, prep, rel, below_y=below_y) for rel in rel_thresh))
     # a bed whose highest tops stand above the search's first row (coarse grains, a ragged
-    # top: those columns' first grain lies at that row, and they were dropped, 10-21% of
-    # the columns, the surface found 2-6.5 px deep on footage drawn by matplotlib's Agg):
-    # the backdrop's band and the search moved up 20 rows, kept where that at least halves
-    # the columns found at the first row (to none, on those beds; on noisy or compressed
-    # frames where 6-9% are, the noise's, moving up does not, and found ripples higher up).
+    # top: those columns' first grain lies at that row, and they were dropped, 10-36% of
+    # the columns, the surface found 1.7-16 px deep on footage drawn by matplotlib's Agg):
+    # the backdrop's band and the search moved up 20 rows at a time while that lessens
+    # the columns found at the first row, kept where in the end it has at least halved
+    # them (to a few, on those beds: a camera turned 2.5 degrees over 950 columns took
+    # three moves, seed 1195, 0.24 to 0.20 of the columns at the first, then 0.02; on
+    # noisy or compressed frames where 6-9% are, the noise's, moving up does not, and
+    # found ripples higher up).
     # Only the columns found at the first row are searched higher: in the others what
     # lies above that row does not reach down to it and is not the bed (a projectile
     # hanging just above the bed, whose bottom the moved search would take for its top)
+    if not (move_up and out[0].ok and out[0].top_clipped > _TOP_CLIPPED):
+        return list(out)
+    first = out
     ceiling = np.full(frame.shape[1], _search_start(prep))
-    for _ in range(3 if move_up else 0):
-        if not out[0].ok or out[0].top_clipped <= _TOP_CLIPPED:
-            break
+    for _ in range(3):
         up = _backdrop(frame, exclude_x=exclude_x, top_rows=top_rows,
                        y_c_max=prep["y_c"] - 20)
         if isinstance(up, Surface):
@@ -342,10 +350,12 @@ def _find_surface(frame, *, exclude_x=None, below_y=None, top_rows=None, move_up
         ceil_up = np.where(clipped[0], _search_start(up), ceiling)
         moved, clipped_up = zip(*(_tops_at(frame, up, rel, below_y=below_y, ceiling=ceil_up)
                                   for rel in rel_thresh))
-        if not moved[0].ok or moved[0].top_clipped > 0.5 * out[0].top_clipped:
+        if not moved[0].ok or moved[0].top_clipped >= out[0].top_clipped:
             break
         prep, out, clipped, ceiling = up, moved, clipped_up, ceil_up
-    return list(out)
+        if out[0].top_clipped <= _TOP_CLIPPED:
+            break
+    return list(out if out[0].top_clipped <= _CLIP_KEEP * first[0].top_clipped else first)
 
 
 def _backdrop(frame, *, exclude_x=None, top_rows=None, y_c_max=None):

@@ -89,11 +89,36 @@ def backdrop_model(region, *, degree=3, step=None, valid=None):
     powers = [(i, j) for i in range(degree + 1) for j in range(degree + 1 - i)]
     uu, tt = np.meshgrid(u, t)
     A = np.column_stack([(uu**i * tt**j).ravel() for i, j in powers])
-    keep = use.copy()
-    coef = np.zeros(len(powers))
+    # fitted from two starts, all the samples and the middle 60% of their levels, and the
+    # fit that leaves more samples within the smaller of the two noises kept: a projectile
+    # over a fifth of the region (a disk 114 px across entering a frame 296 rows tall),
+    # fitted with the rest by least squares, pulled the model 50 levels towards it and the
+    # noise to 20 levels, and the clipping that follows never recovered (agg_footage seed
+    # 1007: never found); from the middle alone, a bright disk entering the frame's top
+    # was missed in 3 frames (seed 1067)
+    fits = [_robust_fit(A, v, use, use, len(powers))]
+    if use.any():
+        lo, hi = np.percentile(v[use], [20.0, 80.0])
+        fits.append(_robust_fit(A, v, use, use & (v >= lo) & (v <= hi), len(powers)))
+    tight = max(3.0 * min(f[1] for f in fits), 2.0)
+    coef, sigma = max(fits, key=lambda f: np.count_nonzero(use & (np.abs(f[2]) < tight)))[:2]
+    uf = (np.arange(w) / max(w - 1, 1)) * 2 - 1
+    tf = (np.arange(h) / max(h - 1, 1)) * 2 - 1
+    model = np.zeros((h, w), np.float64)
+    for c, (i, j) in zip(coef, powers, strict=False):
+        model += c * np.outer(tf**j, uf**i)
+    return model.astype(np.float32), sigma
+
+
+def _robust_fit(A, v, valid, keep, n_coef):
+    """Least squares of ``v`` on the columns of ``A`` from the samples ``keep``, then four
+    times again on the ``valid`` ones within three noises (at least 2 grey levels) of the
+    fit: the coefficients, the noise and the residuals."""
+    coef = np.zeros(n_coef)
     sigma = 0.0
+    res = v.copy()
     for _ in range(4):
-        if keep.sum() < len(powers) * 3:
+        if keep.sum() < n_coef * 3:
             break
         Ak = A[keep]
         # normal equations: the design is small and well conditioned on [-1, 1], and
@@ -101,13 +126,8 @@ def backdrop_model(region, *, degree=3, step=None, valid=None):
         coef = np.linalg.solve(Ak.T @ Ak, Ak.T @ v[keep])
         res = v - A @ coef
         sigma = 1.4826 * float(np.median(np.abs(res[keep])))
-        keep = use & (np.abs(res) < max(3.0 * sigma, 2.0))
-    uf = (np.arange(w) / max(w - 1, 1)) * 2 - 1
-    tf = (np.arange(h) / max(h - 1, 1)) * 2 - 1
-    model = np.zeros((h, w), np.float64)
-    for c, (i, j) in zip(coef, powers, strict=False):
-        model += c * np.outer(tf**j, uf**i)
-    return model.astype(np.float32), sigma
+        keep = valid & (np.abs(res) < max(3.0 * sigma, 2.0))
+    return coef, sigma, res
 
 
 def find_blob(frame, *, bottom_row, min_radius=5.0, polarity=0, max_radius=None):

@@ -16,6 +16,7 @@ each is held to what it was measured to achieve, with margins.
 from __future__ import annotations
 
 import math
+import re
 import sys
 import warnings
 from dataclasses import replace
@@ -182,6 +183,8 @@ def test_sampled_draw(seed):
                  fps=drop.fps, target=drop.target)
     got = af.outcome(r)
     assert got != "wrong, unflagged", r
+    # gravity's direction and the surface's tilt agree on these (within their errors)
+    assert not any("rests on gravity's direction" in w for w in result.warnings), result.warnings
     want = MEASURED[seed]
     assert got == want["outcome"], r
     assert r["tracked"] >= 0.99
@@ -229,3 +232,26 @@ def test_slow_drop_hanging_just_above_a_coarse_bed():
                  fps=drop.fps, target=drop.target)
     assert af.outcome(r) == "meets all", r
     assert abs(r["v0_rel"]) < 0.002 and abs(r["impact_frames"]) < 0.2, r
+
+
+def test_an_impact_resting_on_gravitys_direction_is_flagged():
+    """Seed 230 (1128 x 240 at 23 px/cm and 9491 fps, turned 1.0 degree): gravity's
+    direction from the free fall 0.21 degree off, the drop 250 px from the surface line's
+    centre, through which the depth is measured along gravity: the impact 2.06 frames early
+    against a tolerance of 2.03, and the code before said nothing. The surface line's own
+    tilt disagrees with that direction beyond both errors; the warning says how far apart
+    the two put the surface where the projectile meets it (0.9 px)."""
+    drop = af.draw(230)
+    frames, truth, info = af.render_drop(drop)
+    result = _track(frames, drop)
+    assert result.ok, result.reason
+    said = [w for w in result.warnings if "rests on gravity's direction" in w]
+    assert len(said) == 1, result.warnings
+    m = re.search(r"put the surface ([0-9.]+) px apart along gravity, ([0-9.]+) frame", said[0])
+    assert m and 0.6 < float(m[1]) < 1.3 and float(m[2]) > 1.0, said[0]
+    assert abs(result.meta["impact_frame"] - info["impact_frame"]) > 1.0  # still off: said
+    # given the camera's angle, as the warning asks, the impact meets its target
+    given = _track(frames, drop, rotation_deg=drop.rotation_deg)
+    assert not any("rests on gravity's direction" in w for w in given.warnings)
+    v_px = drop.v0_m_s / drop.m_per_px / drop.fps
+    assert abs(given.meta["impact_frame"] - info["impact_frame"]) < max(0.5, 1.0 / v_px)
