@@ -222,9 +222,13 @@ def analyse(tracker, source, opts, fps, fps_source, name, warn):
 
     # gravity's direction: from the frames clear above the (tilted) surface line
     line = surf.row_at(np.where(np.isfinite(x), x, surf.x_mean_px))
-    guard = surf.guard_px
-    clear = fit_rows & (y + radius < line - guard)
     first_in = np.flatnonzero(found & (y + radius >= line))
+    # clear of the grains under the column where it comes down (a drop's column moves by
+    # a few pixels at most)
+    meets = first_in[0] if len(first_in) else np.flatnonzero(found)[-1]
+    guard = surf.guard_at(x[meets], radius)
+    meta["free_fall_clearance_px"] = guard
+    clear = fit_rows & (y + radius < line - guard)
     if len(first_in):
         clear &= frames < frames[first_in[0]]
     if opts.rotation_deg is not None:
@@ -631,7 +635,7 @@ def _not_falling(pos, found, tracker, name):
     k = pos["frame"].to_numpy()[found]
     x = pos["x_px"].to_numpy()[found] - tracker.ox
     y = pos["y_px"].to_numpy()[found] - tracker.oy
-    guard = surf.guard_px
+    guard = surf.guard_at(float(np.median(x)), r)
     touches = y + r >= surf.row_at(x) - guard
     n_pre = int(np.argmax(touches)) if touches.any() else len(k)
     where = (f"in frame {int(k[0])} at ({x[0] + tracker.ox:.0f}, {y[0] + tracker.oy:.0f}) px, "

@@ -28,7 +28,7 @@ import pandas as pd
 from tqdm import tqdm
 
 from granimpact.errors import InputError
-from tracking.calibrate import _TOP_CLIPPED, find_surface, given_surface
+from tracking.calibrate import _GUARD_MARGIN_PX, _TOP_CLIPPED, find_surface, given_surface
 from tracking.detect import Appearance, find_blob, radius_at
 from tracking.frames import FrameSource
 from tracking.options import TrackOptions
@@ -252,7 +252,7 @@ class _Tracker:
         if not settled:
             # refined with a provisional radius: keep the frame to redo it once settled
             self.pending.append((len(self.rows) - 1, frame.copy(), ref.x, ref.y, score))
-        clear = ref.y + R < self.surface.row_at(ref.x) - self.surface.guard_px
+        clear = ref.y + R < self.surface.row_at(ref.x) - self.surface.guard_at(ref.x, R)
         if flag == "ok" and clear and ref.contrast_frac > _BLUR_CONTRAST:
             # also where under 90% of the edge has contrast: until the blur is measured the
             # band is as wide as a whole frame's motion, and compression's ringing and noise
@@ -482,24 +482,37 @@ class _Tracker:
         clear = max(4.0, n_rough * s.roughness_px)
         return s.row_at(np.arange(self.w, dtype=np.float64)) - clear
 
-    def _first_blob(self, frame, s, **kw):
+    def _first_blob(self, frame, s, *, tops=False, **kw):
         """A first detection above the bed (:func:`find_blob` above :meth:`_clear_of_bed`);
-        on a ragged bed, where none is found there, above twice the roughness, the
-        clearance that counts a disk as in free fall (:attr:`Surface.guard_px`): a slow
+        on a ragged bed, where none is found there, above twice the roughness
+        (:attr:`Surface.guard_px`, the most the free fall's clearance takes): a slow
         drop hanging just above a bed of coarse grains (roughness 11 px) lies within
         three roughnesses of its surface (agg_footage seed 137: 32 px above the line, the
         clearance 33 px). A grain standing that high is joined to the bed below it, and
-        passed over."""
+        passed over.
+
+        With ``tops`` (a disk followed so far only cut by the frame's edge), where
+        neither finds one, above the grains' own tops less :data:`_GUARD_MARGIN_PX`,
+        column by column: a disk 117 px across entering a frame 256 rows tall over a
+        bed 12 px rough is whole in view only within twice the roughness of the line
+        (agg_footage seed 1195), and the grains under it lie lower than that
+        (:meth:`Surface.guard_at`)."""
         blob = find_blob(frame, bottom_row=self._clear_of_bed(s), polarity=self.sign, **kw)
         if blob is None and s.roughness_px > 2.0:
-            blob = find_blob(frame, bottom_row=self._clear_of_bed(s, 2.0),
-                             polarity=self.sign, **kw)
+            low = self._clear_of_bed(s, 2.0)
+            blob = find_blob(frame, bottom_row=low, polarity=self.sign, **kw)
+            if blob is None and tops and s.tops_x is not None:
+                rows = np.full(self.w, np.nan)
+                rows[s.tops_x.astype(np.intp)] = s.tops_y - _GUARD_MARGIN_PX
+                blob = find_blob(frame, bottom_row=np.fmax(low, rows), polarity=self.sign,
+                                 **kw)
         return blob
 
     def _acquire(self, k, frame):
         s = self.surface
         max_r = 1.25 * self.radius_given if self.radius_given else 0.3 * self.w
-        blob = self._first_blob(frame, s, max_radius=max_r)
+        # followed so far only cut by the frame's edge: it may come whole only near the bed
+        blob = self._first_blob(frame, s, tops=bool(self.history), max_radius=max_r)
         if blob is None:
             if not self.history:
                 # kept to look back once the projectile is found: a disk entering through

@@ -12,7 +12,7 @@ with its tilt and how sure the finder is, unless the user gives
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import cv2
 import numpy as np
@@ -68,6 +68,10 @@ class Surface:
         about a grain's width. The mean row's statistical error is
         ``roughness_px / sqrt(n_columns / correlation_columns)``.
     reason : str
+    tops_x, tops_y : ndarray or None
+        The columns whose top was kept and each one's row, px (None for a
+        surface given as a row): the grains a disk comes down on
+        (:meth:`guard_at`).
     """
 
     ok: bool
@@ -86,6 +90,8 @@ class Surface:
     top_clipped: float = 0.0
     correlation_columns: float = 1.0
     reason: str = ""
+    tops_x: np.ndarray | None = field(default=None, compare=False, repr=False)
+    tops_y: np.ndarray | None = field(default=None, compare=False, repr=False)
 
     def __bool__(self):
         return self.ok
@@ -93,8 +99,41 @@ class Surface:
     @property
     def guard_px(self) -> float:
         """How far above the surface line a disk's bottom must be to count as clear of the
-        bed (in free fall): twice the roughness, at least 2 px."""
+        bed (in free fall) anywhere along it: twice the roughness, at least 2 px."""
         return max(2.0, 2 * self.roughness_px)
+
+    def guard_at(self, x, radius) -> float:
+        """How far above the surface line at column ``x`` the bottom of a disk of
+        ``radius`` px must be to be clear of the grains beneath it, px.
+
+        The disk's lower arc meets the bed first where a column's top comes
+        nearest to it: its bottom is clear of the grains under it while it lies
+        above ``top(c) + R - sqrt(R**2 - (c - x)**2)`` for every column ``c``
+        within ``R`` of ``x``, by a margin of :data:`_GUARD_MARGIN_PX` (the tops'
+        own half-pixel error, the disk edge's blur), and at least
+        :data:`_GUARD_MIN_PX` above the line.
+
+        At most :attr:`guard_px`, twice the roughness, the clearance taken
+        everywhere before: on a coarse bed that is a grain's height, which the
+        grains under a given column often do not reach (a disk 132 px across
+        falling 0.77 px a frame onto a bed 9.1 px rough: 8 frames of free fall
+        clear by twice the roughness, g 66 +- 12 m/s^2; 14 clear of the grains
+        under it by 10.7 px, g 9.0 +- 2.4), while a higher clearance, from the
+        highest of the hundred-odd tops under a disk, would rest on the one top
+        a noisy or compressed frame is likeliest to have found wrong. Where
+        under :data:`_GUARD_COVER` of the disk's columns have a top,
+        :attr:`guard_px`.
+        """
+        g = self.guard_px
+        if self.tops_x is None or not np.isfinite(x) or not radius > 0:
+            return g
+        dx = self.tops_x - x
+        under = np.abs(dx) < radius
+        if np.count_nonzero(under) < _GUARD_COVER * 2 * radius:
+            return g
+        arc = radius - np.sqrt(radius**2 - dx[under] ** 2)
+        highest = float(np.min(self.tops_y[under] + arc))
+        return float(min(g, max(_GUARD_MIN_PX, self.row_at(x) - highest + _GUARD_MARGIN_PX)))
 
     def row_at(self, x):
         """Row of the fitted surface line at column ``x``, px."""
@@ -107,6 +146,17 @@ class Surface:
         return (f"surface at row {self.y_px:.1f} px, tilt {self.tilt_deg:+.2f} deg, roughness "
                 f"{self.roughness_px:.1f} px, {100 * self.confidence:.0f}% of the columns")
 
+
+_GUARD_MARGIN_PX = 2.0
+"""Clearance kept above the highest grain under a disk for it to count as in free fall
+(:meth:`Surface.guard_at`), px."""
+
+_GUARD_MIN_PX = 2.0
+"""Least clearance above the surface line for a disk to count as in free fall, px."""
+
+_GUARD_COVER = 0.7
+"""Share of a disk's columns whose top must be known for its clearance to be taken from
+the grains under it (:meth:`Surface.guard_at`)."""
 
 _SHEAR_PX = 3.0
 """A surface found tilted by more than this across half the frame is found again on the frame
@@ -225,7 +275,8 @@ def find_surface(frame, *, exclude_x=None, below_y=None, top_rows=None, move_up=
     # r + slope (x - x_mean) in the frame
     slope2 = math.tan(math.radians(s2.tilt_deg)) + slope
     return replace(s2, y_px=s2.y_px + slope * (s2.x_mean_px - s.x_mean_px),
-                   tilt_deg=math.degrees(math.atan(slope2)), threshold_spread_px=spread)
+                   tilt_deg=math.degrees(math.atan(slope2)), threshold_spread_px=spread,
+                   tops_y=s2.tops_y + slope * (s2.tops_x - s.x_mean_px))
 
 
 def _either(pair):
@@ -507,7 +558,7 @@ def _tops_at(frame, prep, rel_thresh, *, below_y=None, ceiling=None):
                    texture_ratio=ratio, background=prep["level_px"],
                    noise=raw_noise, threshold=thresh,
                    near_threshold=float(np.mean(levels[keep] < 1.5 * thresh)),
-                   top_clipped=top_clipped), clipped
+                   top_clipped=top_clipped, tops_x=xs, tops_y=tops), clipped
 
 
 def _search_start(prep):

@@ -255,3 +255,41 @@ def test_an_impact_resting_on_gravitys_direction_is_flagged():
     assert not any("rests on gravity's direction" in w for w in given.warnings)
     v_px = drop.v0_m_s / drop.m_per_px / drop.fps
     assert abs(given.meta["impact_frame"] - info["impact_frame"]) < max(0.5, 1.0 / v_px)
+
+
+def test_free_fall_clearance_from_the_grains_under_the_disk():
+    """Seed 1169 (30 px/cm, 8122 fps, a disk 132 px across falling 0.77 px a frame onto a
+    bed 9.1 px rough): counted clear of the bed by twice the roughness, 8 frames of free
+    fall, g = 65.9 +- 11.9 m/s^2, and the run stopped blaming the recording rate. The
+    grains under the disk leave it clear to within 10.7 px of the line."""
+    drop = af.draw(1169)
+    frames, truth, info = af.render_drop(drop)
+    result = _track(frames, drop)
+    r = af.judge(result, truth[["x_px", "y_px"]].to_numpy(), truth["in_view"].to_numpy(),
+                 v0=drop.v0_m_s, impact_frame=info["impact_frame"], m_per_px=drop.m_per_px,
+                 fps=drop.fps, target=drop.target)
+    assert af.outcome(r) == "meets all", r
+    m = result.meta
+    assert m["surface_roughness_px"] > 8.0
+    assert 4.0 < m["free_fall_clearance_px"] < 2 * m["surface_roughness_px"] - 4.0
+    assert abs(m["g_fit_m_s2"] - 9.81) < 3 * m["g_fit_err_m_s2"]
+
+
+def test_a_disk_whole_only_near_a_coarse_bed_is_followed():
+    """Seed 1195: a disk 117 px across entering a frame 256 rows tall over a bed 12 px
+    rough is whole in view only within twice the roughness of the surface line, where no
+    first detection was searched for: lost from the frame it came whole (28) on, the run
+    stopped for want of a scale. Found above the grains' own tops, it is followed to
+    within 0.02 px; with 3 frames of free fall whole and clear of the grains, before
+    the impact at frame 36, the run stops and says so."""
+    drop = af.draw(1195)
+    frames, truth, info = af.render_drop(drop)
+    result = _track(frames, drop)
+    assert not result.ok
+    assert re.search(r"only \d tracked frames of free fall", result.reason), result.reason
+    pos = result.positions.merge(truth, on="frame", suffixes=("", "_true"))
+    whole = pos[(pos["frame"] >= 28) & (pos["frame"] <= 40)]
+    assert whole["found"].all() and (whole["flag"] == "ok").all()
+    err = np.hypot(whole["x_px"] - whole["x_px_true"], whole["y_px"] - whole["y_px_true"])
+    assert err.max() < 0.05, err.max()
+

@@ -1,5 +1,7 @@
 """The pieces on analytic cases: refinement, surface, free-fall fit, derivatives."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -369,6 +371,44 @@ def test_surface_under_the_projectile_is_searched_below_it():
     assert s.y_px == pytest.approx(truth, abs=0.15)
     s_out = find_surface(img, exclude_x=(272.0, 328.0))
     assert s_out.n_columns < 0.95 * img.shape[1]
+
+
+def test_clearance_under_a_disk_from_the_grains_beneath_it():
+    """A disk's bottom is clear of the bed while its lower arc stays above every column's
+    top under it (Surface.guard_at): analytic cases on a level line at row 100."""
+    from tracking import Surface
+
+    xs = np.arange(0.0, 400.0)
+    flat = np.full_like(xs, 100.0)
+    rough = Surface(ok=True, y_px=100.0, roughness_px=6.0, n_columns=400, x_mean_px=199.5,
+                    tops_x=xs, tops_y=flat)
+    assert rough.guard_px == 12.0
+    # a level top: the margin alone
+    assert rough.guard_at(200.0, 20.0) == pytest.approx(2.0)
+    # one grain 5 px high at 0.6 R from the disk's column: the arc stands 0.2 R above the
+    # bottom there, so the grain meets it when the bottom is 1 px above the line
+    bump = flat.copy()
+    bump[212] = 95.0
+    s = replace(rough, tops_y=bump)
+    assert s.guard_at(200.0, 20.0) == pytest.approx(1.0 + 2.0)
+    # the same grain beyond the disk's reach counts for nothing
+    assert s.guard_at(240.0, 20.0) == pytest.approx(2.0)
+    # a grain higher than twice the roughness: at most guard_px (the bound the fits hold)
+    high = flat.copy()
+    high[200] = 80.0
+    assert replace(rough, tops_y=high).guard_at(200.0, 20.0) == pytest.approx(12.0)
+    # under the disk too few tops known, or none: twice the roughness
+    few = Surface(ok=True, y_px=100.0, roughness_px=6.0, n_columns=20, x_mean_px=199.5,
+                  tops_x=xs[::3], tops_y=flat[::3])
+    assert few.guard_at(200.0, 20.0) == pytest.approx(12.0)
+    assert replace(rough, tops_x=None, tops_y=None).guard_at(200.0, 20.0) == 12.0
+    # a tilted line (slope m) under the disk: the arc meets it where its tangent is the
+    # line's, R (sqrt(1 + m^2) - 1) above the bottom's row on the line
+    m = 0.05
+    tilted = replace(rough, tilt_deg=float(np.degrees(np.arctan(m))),
+                     tops_y=100.0 + m * (xs - 199.5))
+    assert tilted.guard_at(300.0, 20.0) == pytest.approx(
+        2.0 + 20.0 * (np.sqrt(1 + m * m) - 1), abs=1e-3)
 
 
 def test_surface_missing_is_a_false_result():
