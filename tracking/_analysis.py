@@ -260,8 +260,17 @@ def analyse(tracker, source, opts, fps, fps_source, name, warn):
     # grains may be what the lower one found
     surf_err = math.hypot(surf_sampling, 0.5, surf.threshold_spread_px) if surf.n_columns \
         else 0.0
+    # the depth is measured along gravity from the surface line's centre: where the
+    # projectile comes down, an error of gravity's direction moves the surface by the
+    # lever arm times it (no bed given: 0.34 px and the impact 0.31 frame off, quoted to
+    # 0.002, on a drop 0.6 degree from the vertical, agg_footage seed 29)
+    lever_err = _lever_err(surf, grav, x[meets], radius)
+    # and the disk's bottom's own row, common to every frame (its centre and radius
+    # refined as a circle: 0.001-0.05 px off on clean footage where nothing else was,
+    # quoted to 0.0001-0.01 px by the fit alone, agg_footage seeds 0-239 without a bed)
+    ref_err = math.hypot(surf_err, lever_err, _BOTTOM_PX)
     ff = fit_free_fall(frames[fit_rows], bottom[fit_rows], surface_y_px=surface_v,
-                       surface_err_px=surf_err, guard_px=guard)
+                       surface_err_px=ref_err, guard_px=guard)
     if not ff:
         # a projectile that never reaches the bed can only be judged on all its frames
         if "never reaches" in ff.reason:
@@ -295,7 +304,7 @@ def analyse(tracker, source, opts, fps, fps_source, name, warn):
     # v0 and the impact from the free fall with g known (two parameters, not three): the
     # free fit above is the check of the rate and the scale
     ff_g = fit_free_fall(frames[fit_rows], bottom[fit_rows], surface_y_px=surface_v,
-                         surface_err_px=surf_err, guard_px=guard,
+                         surface_err_px=ref_err, guard_px=guard,
                          g_px_per_frame2=G_M_S2 / (mpp * fps**2))
     if ff_g:
         meta["free_fall_free_g"] = {"impact_frame": ff.impact_frame,
@@ -309,7 +318,7 @@ def analyse(tracker, source, opts, fps, fps_source, name, warn):
     k0 = ff.impact_frame
     # the surface row's share of v0's error: a slow drop meets the bed slowly, so a given
     # error of the row moves the instant of impact, and v0 with it, the more
-    v0_surface_err = ff.g_px_per_frame2 * surf_err / ff.v0_px_per_frame * mpp * fps
+    v0_surface_err = ff.g_px_per_frame2 * ref_err / ff.v0_px_per_frame * mpp * fps
     pivot = _pivot_shift(surf, grav, x, clear, radius)
     meta["surface_pivot_shift_px"] = pivot
     if pivot > _PIVOT_PX and pivot / ff.v0_px_per_frame > 0.5:
@@ -422,16 +431,25 @@ def analyse(tracker, source, opts, fps, fps_source, name, warn):
                     "about one where under a tenth of it does) without scattering")
     if not checks["v0"]["passed"]:
         spread = surf.threshold_spread_px
-        surface_said = (f"mostly the surface row's {surf_err:.2f} px (a slow drop reaches "
-                        "the bed slowly, so the row's error moves the impact, and v0, the "
-                        "more" + (f"; the row found with half the threshold, which a grain "
-                                  f"kind near it calls for, lies {spread:.2f} px from the one "
-                                  "found with the whole, and on a compressed frame its "
-                                  "ripples above the grains cross the lower one"
-                                  if spread > 0.25 else "")
-                        + "); --surface-y-px, if it is known better, narrows it"
-                        if v0_surface_err > 0.5 * v0_err else
-                        "mostly the free fall's fit: film more of the fall")
+        slow = ("(a slow drop reaches the bed slowly, so the error of the surface's depth "
+                "moves the impact, and v0, the more")
+        if v0_surface_err <= 0.5 * v0_err:
+            surface_said = "mostly the free fall's fit: film more of the fall"
+        elif lever_err > surf_err:
+            surface_said = (
+                f"mostly gravity's direction, {grav.angle_deg:+.2f} +- "
+                f"{grav.angle_err_deg:.2f} deg from the image's vertical, along which the "
+                f"depth is measured from the surface line's centre: {lever_err:.2f} px where "
+                f"the projectile comes down {slow}); --rotation-deg, if the camera's angle "
+                "is known, narrows it")
+        else:
+            surface_said = (f"mostly the surface row's {surf_err:.2f} px {slow}"
+                            + (f"; the row found with half the threshold, which a grain "
+                               f"kind near it calls for, lies {spread:.2f} px from the one "
+                               "found with the whole, and on a compressed frame its "
+                               "ripples above the grains cross the lower one"
+                               if spread > 0.25 else "")
+                            + "); --surface-y-px, if it is known better, narrows it")
         warn.append(f"{name}: v0 = {v0:.4f} +- {v0_err:.4f} m/s, an uncertainty of "
                     f"{100 * v0_err / v0:.2f}%: its 95% interval (+-{100 * V0_K * v0_err / v0:.2f}"
                     f"%) reaches beyond {100 * MAX_V0_ERR:g}%: {surface_said}")
@@ -463,11 +481,12 @@ def analyse(tracker, source, opts, fps, fps_source, name, warn):
     errors = _depth_errors(frames, v, ff, k0, np.isin(flags, ("ok", "low_contrast")))
     noise_m = np.where(t < 0, errors["centre_free_fall_px"],
                        errors["centre_after_impact_px"]) * mpp
-    y_err = np.where(located, np.sqrt(noise_m**2 + (surf_err * mpp) ** 2
+    y_err = np.where(located, np.sqrt(noise_m**2 + (ref_err * mpp) ** 2
                                       + (y_m * rel_scale) ** 2), np.nan)
     v_err = np.hypot(savgol_velocity_errors(t, y_m, noise_m, window=window, split_at=0.0),
                      vel * rel_scale)
-    errors.update(surface_px=surf_err, scale_rel=rel_scale)
+    errors.update(surface_px=surf_err, gravity_lever_px=lever_err, bottom_px=_BOTTOM_PX,
+                  scale_rel=rel_scale)
     data = pd.DataFrame({
         "frame": frames, "t_s": t,
         "x_px": pos["x_px"].to_numpy(), "y_px": pos["y_px"].to_numpy(),
@@ -492,7 +511,8 @@ def analyse(tracker, source, opts, fps, fps_source, name, warn):
                  "contrast": "fraction of the edge with usable contrast",
                  "radius_px": "radius from the coverage map's area, px",
                  "y_err_m": "standard error of y_m: the centre's frame-to-frame error, the "
-                            "surface row's and the scale's (depth_errors)",
+                            "surface row's, gravity's direction's and the scale's "
+                            "(depth_errors)",
                  "v_err_m_s": "standard error of v_m_s: the centre's frame-to-frame error "
                               "through the Savitzky-Golay filter, and the scale's"},
     )
@@ -502,12 +522,15 @@ def analyse(tracker, source, opts, fps, fps_source, name, warn):
 _LOCATED = ("ok", "edge", "low_contrast")
 
 _ERRORS_SAID = (
-    "y_err_m = sqrt(c^2 + s^2) m_per_px (+) |y_m| scale_rel, v_err_m_s = c m_per_px through "
-    "the Savitzky-Golay filter (+) |v_m_s| scale_rel: c the centre's error along gravity "
-    "measured on this trajectory (before impact from the free fall's residuals, after it "
-    "from the scatter about a local parabola), independent from frame to frame; s the "
-    "surface row's, common to every frame; scale_rel the scale's relative error. A steady "
-    "bias of the centre among the grains (the area check's) is not in them.")
+    "y_err_m = sqrt(c^2 + s^2 + l^2 + b^2) m_per_px (+) |y_m| scale_rel, v_err_m_s = "
+    "c m_per_px through the Savitzky-Golay filter (+) |v_m_s| scale_rel: c the centre's "
+    "error along gravity measured on this trajectory (before impact from the free fall's "
+    "residuals, after it from the scatter about a local parabola), independent from frame "
+    "to frame; s the surface row's (surface_px), l gravity's direction's where the "
+    "projectile comes down (gravity_lever_px: the depth is taken along it from the surface "
+    "line's centre) and b the projectile's bottom row's own (bottom_px), common to every "
+    "frame; scale_rel the scale's relative error. A steady bias of the centre among the "
+    "grains (the area check's) is not in them.")
 
 
 def _depth_errors(frames, along, ff, k0, usable):
@@ -586,6 +609,23 @@ _PIVOT_PX = 0.5
 """How far apart along gravity the surface line and the level through its centre may lie
 where the projectile meets the bed before the impact's instant is warned of
 (:func:`_pivot_shift`), px."""
+
+
+_BOTTOM_PX = 0.05
+"""Error of the projectile's bottom row common to every frame, px: what the refinement of
+a disk's circle leaves on clean footage (:func:`analyse`)."""
+
+
+def _lever_err(surf, grav, x_meets, radius):
+    """The error of the surface's depth along gravity where the projectile comes down
+    (column ``x_meets``) from the error of gravity's direction: the lever arm from the
+    surface line's centre, through which the depth is measured, times that error, px
+    (0 where the direction is given or not measured)."""
+    if grav.source in ("given", "none") or not math.isfinite(grav.angle_err_deg):
+        return 0.0
+    sin_t, _ = grav.unit()
+    x_hit = float(x_meets) + radius * sin_t
+    return abs(x_hit - surf.x_mean_px) * math.radians(grav.angle_err_deg)
 
 
 def _pivot_shift(surf, grav, x, clear, radius):

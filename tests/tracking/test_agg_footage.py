@@ -293,3 +293,24 @@ def test_a_disk_whole_only_near_a_coarse_bed_is_followed():
     err = np.hypot(whole["x_px"] - whole["x_px_true"], whole["y_px"] - whole["y_px_true"])
     assert err.max() < 0.05, err.max()
 
+
+def test_the_impacts_error_holds_gravitys_direction():
+    """Seed 29 (1224 x 272, no bed, the surface row given, turned 0.64 degree): the depth
+    is taken along gravity from the surface line's centre, and gravity's direction from
+    the free fall is known to a few hundredths of a degree; where the projectile comes
+    down, 300-odd px from that centre, its error moves the surface by a third of a pixel.
+    The code before left it out of the impact's error: 0.31 frame off, quoted to 0.002."""
+    drop = af.draw(29)
+    frames, truth, info = af.render_drop(drop)
+    assert not drop.bed and abs(drop.rotation_deg) > 0.5
+    result = _track(frames, drop, surface_y_px=info["surface_y_px"])
+    assert result.ok, result.reason
+    m = result.meta
+    lever = m["depth_errors"]["gravity_lever_px"]
+    assert lever > 0.1, m["depth_errors"]
+    off = m["impact_frame"] - info["impact_frame"]
+    assert abs(off) > 0.1  # the case this is about
+    assert abs(off) < 2 * m["impact_frame_err"], (off, m["impact_frame_err"])
+    # and it is the lever's: the row is given, the fit's own error is a hundredth of it
+    v_px = drop.v0_m_s / drop.m_per_px / drop.fps
+    assert m["impact_frame_err"] == pytest.approx(lever / v_px, rel=0.1)
