@@ -511,8 +511,8 @@ def analyse(tracker, source, opts, fps, fps_source, name, warn):
                  "contrast": "fraction of the edge with usable contrast",
                  "radius_px": "radius from the coverage map's area, px",
                  "y_err_m": "standard error of y_m: the centre's frame-to-frame error, the "
-                            "surface row's, gravity's direction's and the scale's "
-                            "(depth_errors)",
+                            "surface row's, gravity's direction's, the bottom row's own and "
+                            "the scale's (depth_errors)",
                  "v_err_m_s": "standard error of v_m_s: the centre's frame-to-frame error "
                               "through the Savitzky-Golay filter, and the scale's"},
     )

@@ -191,11 +191,27 @@ def find_blob(frame, *, bottom_row, min_radius=5.0, polarity=0, max_radius=None)
         # wide and 129 px tall, has nearly the area of a disk 93 px across, held-out seed
         # 28074)
         parts = [lab] + [o for o in free if o != lab and _overlap(stats[lab], stats[o])]
-        found = [_round(stats, parts, labels, d, w, max_radius)] if len(parts) > 1 else []
+        readings = [parts] if len(parts) > 1 else []
+        # and of the parts, those of the largest one's sign: a stripe a few levels lighter
+        # than the backdrop across a dark disk is a region of its own between the halves,
+        # and with it they are not one disk (held-out seed 30484: a stripe 9 levels from
+        # the backdrop against a threshold of 8 through a disk 134 px across, never found
+        # whole)
+        same = [o for o in parts if _sign(stats, labels, d, o) == _sign(stats, labels, d, lab)]
+        if 1 < len(same) < len(parts):
+            readings.append(same)
+        found = [_round(stats, r, labels, d, w, max_radius) for r in readings]
         found = [f for f in [*found, _round(stats, [lab], labels, d, w, max_radius)] if f]
         if found:
             return min(found, key=lambda f: f[1])[0]
     return None
+
+
+def _sign(stats, labels, d, lab):
+    """Whether component ``lab`` is darker (-1) or lighter (+1) than the backdrop."""
+    x0, y0, bw, bh = stats[lab, :4]
+    win = labels[y0:y0 + bh, x0:x0 + bw] == lab
+    return 1 if float(np.mean(d[y0:y0 + bh, x0:x0 + bw][win])) > 0 else -1
 
 
 def _overlap(a, b):

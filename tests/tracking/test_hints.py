@@ -349,6 +349,19 @@ def _disk_with_a_dot(cy, *, dot_level):
     return cv2.GaussianBlur(frame.astype(np.float32), (0, 0), 0.7)
 
 
+def _striped_disk(x, y, r, angle_deg, *, backdrop, disk, stripe, half_width):
+    """A 400 x 400 frame: a disk of grey ``disk`` on ``backdrop``, a stripe of grey
+    ``stripe`` through its centre at ``angle_deg``, anti-aliased, lightly blurred."""
+    yy, xx = np.mgrid[0:400, 0:400].astype(np.float64)
+    frame = np.full((400, 400), backdrop)
+    inside = np.clip(r - np.hypot(xx - x, yy - y) + 0.5, 0.0, 1.0)
+    frame += (disk - frame) * inside
+    a = np.radians(angle_deg)
+    dist = np.abs(-np.sin(a) * (xx - x) + np.cos(a) * (yy - y))
+    frame += (stripe - frame) * np.clip(half_width - dist + 0.5, 0.0, 1.0) * inside
+    return cv2.GaussianBlur(frame.astype(np.float32), (0, 0), 0.7)
+
+
 @pytest.mark.parametrize("angle_deg", [65.0, 114.0, 90.0, 20.0])
 def test_a_disk_split_by_a_stripe_of_the_backdrops_grey_is_found_whole(angle_deg):
     # a bright disk (radius 60 px, grey 227) on a backdrop of 115 with a stripe of 110
@@ -359,17 +372,30 @@ def test_a_disk_split_by_a_stripe_of_the_backdrops_grey_is_found_whole(angle_deg
     # on a grain found after impact). The two together are the rounder reading once the
     # region's height against its width counts; the code before returns the half where the
     # stripe lies 23-26 degrees from the vertical (at 64-67 and 113-116 degrees)
-    yy, xx = np.mgrid[0:400, 0:400].astype(np.float64)
     x, y, r = 200.3, 150.6, 60.0
-    frame = np.full((400, 400), 115.0)
-    disk = np.clip(r - np.hypot(xx - x, yy - y) + 0.5, 0.0, 1.0)
-    frame += (227.0 - frame) * disk
-    a = np.radians(angle_deg)
-    dist = np.abs(-np.sin(a) * (xx - x) + np.cos(a) * (yy - y))
-    frame += (110.0 - frame) * np.clip(0.06 * r - dist + 0.5, 0.0, 1.0) * disk
-    blob = find_blob(cv2.GaussianBlur(frame.astype(np.float32), (0, 0), 0.7), bottom_row=320.0)
+    frame = _striped_disk(x, y, r, angle_deg, backdrop=115.0, disk=227.0, stripe=110.0,
+                          half_width=0.06 * r)
+    blob = find_blob(frame, bottom_row=320.0)
     assert blob is not None
     assert blob.radius == pytest.approx(r, abs=2.5)  # the coarse size: of the region's box
+    assert np.hypot(blob.x - x, blob.y - y) < 2.0
+
+
+@pytest.mark.parametrize("angle_deg", [45.0, 90.0, 160.0])
+def test_a_disk_split_by_a_stripe_just_lighter_than_the_backdrop_is_found_whole(angle_deg):
+    # a dark disk (radius 67 px, grey 35) on a backdrop of 127 with a stripe of 136 through
+    # its centre (half-width 5 px): 9 levels from the backdrop against the threshold of 8,
+    # the stripe is a region of its own, lighter than the backdrop, between the two dark
+    # halves, and with it they were not one disk (held-out seed 30484: never found whole,
+    # "pass --px-per-cm"). The halves together, of the larger one's sign, are read too; the
+    # code before returns nothing
+    x, y, r = 200.3, 150.6, 67.0
+    frame = _striped_disk(x, y, r, angle_deg, backdrop=127.0, disk=35.0, stripe=136.0,
+                          half_width=5.0)
+    blob = find_blob(frame, bottom_row=320.0)
+    assert blob is not None
+    assert blob.polarity == -1
+    assert blob.radius == pytest.approx(r, abs=2.5)
     assert np.hypot(blob.x - x, blob.y - y) < 2.0
 
 
