@@ -99,8 +99,9 @@ class Surface:
     @property
     def guard_px(self) -> float:
         """How far above the surface line a disk's bottom must be to count as clear of the
-        bed (in free fall) anywhere along it: twice the roughness, at least 2 px."""
-        return max(2.0, 2 * self.roughness_px)
+        bed (in free fall) anywhere along it: twice the roughness, at least
+        :data:`_GUARD_MIN_PX`."""
+        return max(_GUARD_MIN_PX, 2 * self.roughness_px)
 
     def guard_at(self, x, radius) -> float:
         """How far above the surface line at column ``x`` the bottom of a disk of

@@ -197,7 +197,8 @@ def find_blob(frame, *, bottom_row, min_radius=5.0, polarity=0, max_radius=None)
         # and with it they are not one disk (held-out seed 30484: a stripe 9 levels from
         # the backdrop against a threshold of 8 through a disk 134 px across, never found
         # whole)
-        same = [o for o in parts if _sign(stats, labels, d, o) == _sign(stats, labels, d, lab)]
+        sign = _sign(stats, labels, d, lab)
+        same = [o for o in parts if o == lab or _sign(stats, labels, d, o) == sign]
         if 1 < len(same) < len(parts):
             readings.append(same)
         found = [_round(stats, r, labels, d, w, max_radius) for r in readings]
