@@ -900,8 +900,9 @@ def _job(seed):
 
 COLUMNS = ("seed", "outcome", "ok", "flagged", "meets", "gross", "rms_px", "max_px", "target",
            "tracked", "v0_rel", "v0_err_rel", "impact_frames", "impact_tol", "impact_err",
-           "scale_rel", "g", "rotation_deg", "surface_found", "surface_true",
-           "surface_row_err", "flagged_frames", "warnings", "width", "height", "px_per_cm",
+           "scale_rel", "g", "rotation_deg", "rotation_err_deg", "rotation_source",
+           "surface_found", "surface_true", "surface_row_err", "flagged_frames", "warnings",
+           "width", "height", "px_per_cm",
            "fps", "v0", "bed", "ordering", "level_mode", "start", "rotation", "bits", "noise",
            "exposure", "n_sub", "jpeg", "vignetting", "flicker", "r_small", "r_large", "n",
            "n_grains", "pushed", "gap0_px", "blur_offset_px", "render_s", "track_s", "reason",

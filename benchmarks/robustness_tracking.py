@@ -86,7 +86,9 @@ def judge(result, truth_xy, in_view, *, v0, impact_frame, m_per_px, fps, target)
         impact_err=m.get("impact_frame_err", np.nan), v0_err_rel=m["v0_err_m_s"] / v0,
         surface_err_px=m.get("depth_errors", {}).get("surface_px", np.nan),
         scale_rel=m["m_per_px"] / m_per_px - 1, g=m["g_fit_m_s2"],
-        rotation_deg=m["rotation"]["angle_deg"], flagged_frames=m.get("flagged_frames", 0),
+        rotation_deg=m["rotation"]["angle_deg"],
+        rotation_err_deg=m["rotation"]["angle_err_deg"],
+        rotation_source=m["rotation"]["source"], flagged_frames=m.get("flagged_frames", 0),
         clipped=max(m.get("edge_clipped_share", {}).values(), default=0.0),
         warnings=len(result.warnings),
     )
@@ -186,8 +188,8 @@ def run_simulated(seed, work: Path):
 
 COLUMNS = ("category", "seed", "outcome", "ok", "flagged", "meets", "gross", "rms_px", "max_px",
            "target", "tracked", "v0_rel", "v0_err_rel", "impact_frames", "impact_tol",
-           "impact_err", "surface_err_px", "scale_rel", "g",
-           "rotation_deg", "flagged_frames", "clipped", "warnings", "width", "height",
+           "impact_err", "surface_err_px", "scale_rel", "g", "rotation_deg", "rotation_err_deg",
+           "rotation_source", "flagged_frames", "clipped", "warnings", "width", "height",
            "px_per_cm", "fps", "v0", "rotation", "marker", "bits", "n", "wall_s", "reason")
 
 

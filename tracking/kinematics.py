@@ -30,8 +30,8 @@ from granimpact.kinematics import (
     savgol_derivatives,
 )
 
-__all__ = ["FreeFall", "Gravity", "default_savgol_window", "fit_free_fall", "gravity_angle",
-           "savgol_derivatives"]
+__all__ = ["POSITION_BIAS_PX", "FreeFall", "Gravity", "default_savgol_window", "fit_free_fall",
+           "gravity_angle", "savgol_derivatives"]
 
 
 @dataclass(frozen=True)
@@ -70,7 +70,14 @@ class Gravity:
         return math.sin(a), math.cos(a)
 
 
-def gravity_angle(frames, x_px, y_px, *, min_points=8, acceleration_err_deg=0.25):
+POSITION_BIAS_PX = 0.005
+"""Smooth bias of the centre over a fall, px, that the residuals of a fit do not show (the
+refinement's pixel phase and the backdrop drifting along the path): it enters the errors of
+gravity's direction (:func:`gravity_angle`)."""
+
+
+def gravity_angle(frames, x_px, y_px, *, min_points=8, acceleration_err_deg=0.25,
+                  bias_px=POSITION_BIAS_PX):
     """Gravity's direction in the image from the free-fall positions.
 
     Parameters
@@ -84,6 +91,9 @@ def gravity_angle(frames, x_px, y_px, *, min_points=8, acceleration_err_deg=0.25
     acceleration_err_deg : float
         The acceleration's direction is used when its standard error is below
         this, degrees; otherwise the path's.
+    bias_px : float
+        A smooth bias of the positions over the fall that the fits' residuals
+        do not show, px; both errors hold it (Notes).
 
     Returns
     -------
@@ -97,6 +107,17 @@ def gravity_angle(frames, x_px, y_px, *, min_points=8, acceleration_err_deg=0.25
     imprecise; the direction of the path itself is precise, and is gravity's
     for a projectile released from rest (the usual drop), so it is used then.
     Both are reported.
+
+    Each error is the fit's, from its residuals, and a bias's: a position
+    off by ``bias_px`` in a way that changes smoothly over the fall moves
+    the path's direction by ``bias_px / L`` (``L`` the path's length, px)
+    and the acceleration's by ``bias_px / D``, with ``D = c_2 (n / 2)^2``
+    the parabola's sagitta over the ``n`` frames' span (how far the fall
+    departs from uniform motion, px). The residuals alone stated the
+    acceleration's direction too precisely: on footage drawn by Agg
+    (``benchmarks/agg_footage.py``, seeds 0-239) it was more than twice its
+    error off in 16% of the draws, up to 0.36 degree against 0.13 stated;
+    with the bias of 0.005 px, in 1%.
     """
     k = np.asarray(frames, float)
     x = np.asarray(x_px, float)
@@ -111,8 +132,13 @@ def gravity_angle(frames, x_px, y_px, *, min_points=8, acceleration_err_deg=0.25
     cy, ry, *_ = np.linalg.lstsq(A, y, rcond=None)
     dof = max(len(k) - 3, 1)
     inv = np.linalg.inv(A.T @ A)
-    sx = math.sqrt(max(float(rx[0]) if len(rx) else 0.0, 1e-12) / dof * inv[2, 2])
-    sy = math.sqrt(max(float(ry[0]) if len(ry) else 0.0, 1e-12) / dof * inv[2, 2])
+    # the fit's error of each quadratic coefficient, and the bias's: b px bent over the
+    # span's half (n / 2 frames) as a parabola is a coefficient of b / (n / 2)^2
+    bias_c2 = bias_px / max(float(np.ptp(k)) / 2.0, 1.0) ** 2
+    sx = math.hypot(math.sqrt(max(float(rx[0]) if len(rx) else 0.0, 1e-12) / dof * inv[2, 2]),
+                    bias_c2)
+    sy = math.hypot(math.sqrt(max(float(ry[0]) if len(ry) else 0.0, 1e-12) / dof * inv[2, 2]),
+                    bias_c2)
     ax, ay = float(cx[2]), float(cy[2])
     acc = math.degrees(math.atan2(ax, ay))
     acc_err = math.degrees(math.hypot(ay * sx, ax * sy) / max(ax * ax + ay * ay, 1e-30))
@@ -125,7 +151,7 @@ def gravity_angle(frames, x_px, y_px, *, min_points=8, acceleration_err_deg=0.25
     path = math.degrees(math.atan2(ux, uy))
     spread = float(sv[1]) / math.sqrt(max(len(k) - 2, 1))
     length = max(float(np.ptp(pts @ vt[0])), 1e-9)
-    path_err = math.degrees(spread / length * math.sqrt(12.0 / len(k)))
+    path_err = math.degrees(math.hypot(spread * math.sqrt(12.0 / len(k)), bias_px) / length)
     if acc_err < acceleration_err_deg:
         angle, err, source = acc, acc_err, "acceleration"
     else:

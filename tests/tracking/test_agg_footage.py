@@ -234,27 +234,30 @@ def test_slow_drop_hanging_just_above_a_coarse_bed():
     assert abs(r["v0_rel"]) < 0.002 and abs(r["impact_frames"]) < 0.2, r
 
 
-def test_an_impact_resting_on_gravitys_direction_is_flagged():
-    """Seed 230 (1128 x 240 at 23 px/cm and 9491 fps, turned 1.0 degree): gravity's
-    direction from the free fall 0.21 degree off, the drop 250 px from the surface line's
-    centre, through which the depth is measured along gravity: the impact 2.06 frames early
-    against a tolerance of 2.03, and the code before said nothing. The surface line's own
-    tilt disagrees with that direction beyond both errors; the warning says how far apart
-    the two put the surface where the projectile meets it (0.9 px)."""
+def test_gravity_from_a_short_fall_is_taken_from_its_path():
+    """Seed 230 (1128 x 240 at 23 px/cm and 9491 fps, turned 1.0 degree): over the 95
+    frames of free fall the parabola departs from uniform motion by a third of a pixel,
+    and the acceleration's direction came out 0.27 degree off, stated to 0.10 from the
+    fits' residuals; used, over the 250 px from the surface line's centre, through which
+    the depth is measured along gravity, it put the impact 2.2 frames early (a tolerance
+    of 2.03, flagged only by the surface line's tilt disagreeing). With a smooth bias of
+    the positions allowed for, the acceleration's direction is known only to a degree; the
+    path's is used, and the impact meets its target."""
     drop = af.draw(230)
     frames, truth, info = af.render_drop(drop)
     result = _track(frames, drop)
     assert result.ok, result.reason
-    said = [w for w in result.warnings if "rests on gravity's direction" in w]
-    assert len(said) == 1, result.warnings
-    m = re.search(r"put the surface ([0-9.]+) px apart along gravity, ([0-9.]+) frame", said[0])
-    assert m and 0.6 < float(m[1]) < 1.3 and float(m[2]) > 1.0, said[0]
-    assert abs(result.meta["impact_frame"] - info["impact_frame"]) > 1.0  # still off: said
-    # given the camera's angle, as the warning asks, the impact meets its target
+    rot = result.meta["rotation"]
+    assert rot["source"] == "path" and rot["acceleration_err_deg"] > 0.25, rot
+    assert abs(rot["angle_deg"] - drop.rotation_deg) < 2 * rot["angle_err_deg"], rot
+    assert not any("rests on gravity's direction" in w for w in result.warnings)
+    r = af.judge(result, truth[["x_px", "y_px"]].to_numpy(), truth["in_view"].to_numpy(),
+                 v0=drop.v0_m_s, impact_frame=info["impact_frame"], m_per_px=drop.m_per_px,
+                 fps=drop.fps, target=drop.target)
+    assert af.outcome(r) == "meets all", r
+    # given the camera's angle, the same
     given = _track(frames, drop, rotation_deg=drop.rotation_deg)
-    assert not any("rests on gravity's direction" in w for w in given.warnings)
-    v_px = drop.v0_m_s / drop.m_per_px / drop.fps
-    assert abs(given.meta["impact_frame"] - info["impact_frame"]) < max(0.5, 1.0 / v_px)
+    assert abs(given.meta["impact_frame"] - result.meta["impact_frame"]) < 0.1
 
 
 def test_free_fall_clearance_from_the_grains_under_the_disk():
@@ -296,21 +299,23 @@ def test_a_disk_whole_only_near_a_coarse_bed_is_followed():
 
 def test_the_impacts_error_holds_gravitys_direction():
     """Seed 29 (1224 x 272, no bed, the surface row given, turned 0.64 degree): the depth
-    is taken along gravity from the surface line's centre, and gravity's direction from
-    the free fall is known to a few hundredths of a degree; where the projectile comes
-    down, 300-odd px from that centre, its error moves the surface by a third of a pixel.
-    The code before left it out of the impact's error: 0.31 frame off, quoted to 0.002."""
+    is taken along gravity from the surface line's centre, 300-odd px from where the
+    projectile comes down. The code before 747e8a8 left gravity's direction out of the
+    impact's error: 0.31 frame off, quoted to 0.002. Its direction from the acceleration
+    was then 0.09 degree off; from the path, used now that the acceleration's error holds
+    the positions' smooth bias, it is 0.01 degree off. Both the direction and the impact
+    lie within twice their stated errors, and the lever's part is the direction's error
+    times that lever arm."""
     drop = af.draw(29)
     frames, truth, info = af.render_drop(drop)
     assert not drop.bed and abs(drop.rotation_deg) > 0.5
     result = _track(frames, drop, surface_y_px=info["surface_y_px"])
     assert result.ok, result.reason
     m = result.meta
-    lever = m["depth_errors"]["gravity_lever_px"]
-    assert lever > 0.1, m["depth_errors"]
+    rot = m["rotation"]
+    assert abs(rot["angle_deg"] - drop.rotation_deg) < 2 * rot["angle_err_deg"], rot
     off = m["impact_frame"] - info["impact_frame"]
-    assert abs(off) > 0.1  # the case this is about
     assert abs(off) < 2 * m["impact_frame_err"], (off, m["impact_frame_err"])
-    # and it is the lever's: the row is given, the fit's own error is a hundredth of it
-    v_px = drop.v0_m_s / drop.m_per_px / drop.fps
-    assert m["impact_frame_err"] == pytest.approx(lever / v_px, rel=0.1)
+    lever = m["depth_errors"]["gravity_lever_px"]
+    arm = abs(truth["x_px"].to_numpy()[round(info["impact_frame"])] - (drop.width - 1) / 2)
+    assert lever == pytest.approx(arm * math.radians(rot["angle_err_deg"]), rel=0.05)

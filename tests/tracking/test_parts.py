@@ -16,6 +16,7 @@ from tracking import (
     scale_from_radii,
 )
 from tracking.artificial import random_scene, true_surface_px
+from tracking.kinematics import POSITION_BIAS_PX, gravity_angle
 
 
 def _disk_image(x, y, r, *, shape=(90, 100), inside=40.0, outside=200.0):
@@ -437,6 +438,98 @@ def test_free_fall_fails_when_the_bed_is_never_reached():
     k = np.arange(30)
     ff = fit_free_fall(k, 50 + 2.0 * k, surface_y_px=300.0)
     assert not ff and "never reaches the bed" in ff.reason
+
+
+def _turned_fall(angle_deg, n, c2, *, lateral=0.0, v_in=0.0):
+    """Centre of a fall along gravity turned by ``angle_deg`` in the image: ``v_in`` px a
+    frame along gravity at the first frame, ``c2`` px a frame^2 its quadratic coefficient,
+    ``lateral`` px a frame across it."""
+    k = np.arange(n, dtype=float)
+    a = np.radians(angle_deg)
+    along, across = v_in * k + c2 * k * k, lateral * k
+    x = 300 + along * np.sin(a) + across * np.cos(a)
+    return k, x, 40 + along * np.cos(a) - across * np.sin(a)
+
+
+def test_gravity_angle_of_a_turned_drop_and_of_a_throw():
+    """Released from rest, the path and the acceleration both point along gravity; thrown
+    sideways, only the acceleration does, and it is the one used while it is precise."""
+    k, x, y = _turned_fall(2.1, 60, 0.02, v_in=1.5)
+    g = gravity_angle(k, x, y)
+    assert g.source == "acceleration"
+    assert g.acceleration_deg == pytest.approx(2.1, abs=1e-6)
+    assert g.path_deg == pytest.approx(2.1, abs=1e-6)
+    # the bias allowed for sets the errors of exact positions: b / D and b / L
+    d = 0.02 * (59 / 2) ** 2
+    assert g.acceleration_err_deg == pytest.approx(np.degrees(POSITION_BIAS_PX / d), rel=0.01)
+    length = np.ptp(0.02 * k**2 + 1.5 * k)
+    assert g.path_err_deg == pytest.approx(np.degrees(POSITION_BIAS_PX / length), rel=0.01)
+    k, x, y = _turned_fall(-1.3, 120, 0.02, lateral=0.05, v_in=1.0)
+    g = gravity_angle(k, x, y)
+    assert g.source == "acceleration"
+    assert g.acceleration_deg == pytest.approx(-1.3, abs=1e-6)
+    assert abs(g.path_deg + 1.3) > 0.5
+
+
+def test_gravity_angle_errors_hold_a_smooth_bias_of_the_positions():
+    """Random falls (8-400 frames, turned by up to 3 degrees, some thrown sideways), each
+    position with noise and a bias that changes smoothly along the fall (a random mix of
+    Legendre polynomials up to the third order, at most the bias allowed for): the
+    acceleration's direction lies within twice its stated error in at least 95% of them.
+    The fits' residuals alone do not see such a bias, and state the direction too
+    precisely (the same falls with no bias allowed for)."""
+    rng = np.random.default_rng(20261225)
+    miss, miss_bare, n = 0, 0, 300
+    for _ in range(n):
+        frames = int(rng.integers(8, 401))
+        # the sagitta over the fall: 2-2000 px
+        c2 = 10 ** rng.uniform(np.log10(2.0), np.log10(2000.0)) / ((frames - 1) / 2) ** 2
+        angle = rng.uniform(-3, 3)
+        lateral = rng.choice([0.0, rng.normal(0, 0.02)]) * c2 * frames
+        k, x, y = _turned_fall(angle, frames, c2, lateral=lateral, v_in=rng.uniform(0, 50) * c2)
+        u = np.linspace(-1, 1, frames)
+        for pos in (x, y):
+            shape = np.polynomial.legendre.legval(u, np.r_[0.0, rng.uniform(-1, 1, 3)])
+            pos += POSITION_BIAS_PX * rng.uniform(0.2, 1.0) * shape / np.abs(shape).max()
+            pos += rng.normal(0, rng.choice([0.0, rng.uniform(0.001, 0.05)]), frames)
+        g = gravity_angle(k, x, y)
+        miss += abs(g.acceleration_deg - angle) > 2 * g.acceleration_err_deg
+        bare = gravity_angle(k, x, y, bias_px=0.0)
+        miss_bare += abs(bare.acceleration_deg - angle) > 2 * bare.acceleration_err_deg
+    assert miss <= 0.05 * n, f"{miss} of {n} beyond twice the stated error"
+    assert miss_bare > 0.2 * n
+
+
+def test_pivot_shift_and_lever_of_gravitys_direction():
+    """The depth is taken along gravity from the surface line's centre. Where the line's
+    tilt and gravity's direction agree (a level bed: tilt = -angle) the line at the
+    impact's column is where that level puts it; where they disagree beyond their errors,
+    the two lie |dx (sin a + tan(tilt) cos a)| apart along gravity, dx the column's
+    distance from the line's centre. The direction's error alone moves the depth by dx
+    times it (the lever)."""
+    from tracking._analysis import _lever_err, _pivot_shift
+    from tracking.calibrate import Surface
+    from tracking.kinematics import Gravity
+
+    surf = Surface(ok=True, y_px=200.0, roughness_px=1.0, n_columns=600, tilt_deg=-1.0,
+                   x_mean_px=320.0, confidence=1.0, correlation_columns=5.0)
+    x = np.full(10, 570.0)
+    clear = np.ones(10, bool)
+    radius = 20.0
+    level = Gravity(1.0, 0.02, "acceleration")
+    assert _pivot_shift(surf, level, x, clear, radius) == 0.0
+    turned = Gravity(0.5, 0.02, "acceleration")
+    a, t = np.radians(0.5), np.radians(-1.0)
+    dx = 250.0 + radius * np.sin(a)
+    want = abs(dx * (np.sin(a) + np.tan(t) * np.cos(a)))
+    assert want > 2.0
+    assert _pivot_shift(surf, turned, x, clear, radius) == pytest.approx(want, rel=1e-9)
+    # within twice the two errors: no shift said
+    loose = Gravity(0.5, 0.3, "acceleration")
+    assert _pivot_shift(surf, loose, x, clear, radius) == 0.0
+    assert _pivot_shift(surf, Gravity(0.5, 0.0, "given"), x, clear, radius) == 0.0
+    assert _lever_err(surf, turned, 570.0, radius) == pytest.approx(dx * np.radians(0.02))
+    assert _lever_err(surf, Gravity(0.5, 0.0, "given"), 570.0, radius) == 0.0
 
 
 def test_savgol_does_not_smooth_across_impact():
