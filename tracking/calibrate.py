@@ -730,6 +730,13 @@ class Scale:
     source: str
 
 
+DIAMETER_BIAS_PX = 0.03
+"""Error of the disk's measured diameter, px, common to every frame and so not in the
+scatter of the frames' radii: what the area of the edge's coverage leaves (measured on
+benchmark draws with the code at 5cd01b2, the diameter off by 0.002-0.005 px at the median
+without compression, 0.02 px with JPEG, at most 0.09 px)."""
+
+
 def scale_from_radii(radii_px, *, diameter_m, px_per_cm=None):
     """Scale from per-frame projectile radii, or from a given ``px_per_cm``.
 
@@ -748,14 +755,21 @@ def scale_from_radii(radii_px, *, diameter_m, px_per_cm=None):
 
     Notes
     -----
-    ``m_per_px = diameter_m / (2 median(radii))``; its standard error is
-    ``1.2533 std / sqrt(n)`` of the median, relative.
+    ``m_per_px = diameter_m / (2 median(radii))``; its relative error is the
+    diameter's: the median's (``1.2533 std / sqrt(n)``, twice) and
+    :data:`DIAMETER_BIAS_PX`, common to every frame, together. Without that
+    part the scale's stated error was a tenth of what it was off on
+    compressed frames (footage drawn by Agg at JPEG quality 53: the scale
+    0.21% off, stated 0.02%), and v0 was beyond twice its stated error on 7
+    of 50 clean draws of the robustness benchmark (seeds 30800), each by
+    the scale's part.
     """
     r = np.asarray(radii_px, dtype=float)
     r = r[np.isfinite(r)]
     if len(r):
         d = 2.0 * float(np.median(r))
-        d_err = 2.0 * 1.2533 * float(np.std(r)) / np.sqrt(len(r)) if len(r) > 1 else 0.5
+        d_err = (math.hypot(2.0 * 1.2533 * float(np.std(r)) / np.sqrt(len(r)), DIAMETER_BIAS_PX)
+                 if len(r) > 1 else 0.5)
     else:
         d, d_err = float("nan"), float("nan")
     if px_per_cm is not None:

@@ -67,8 +67,9 @@ def test_error_columns_hold_the_measured_errors(noisy):
     y_err = d["y_err_m"].to_numpy()
     assert np.all(y_err[found] >= parts["surface_px"] * mpp * (1 - 1e-12))
     assert np.all(np.isnan(y_err[~found]))
-    # velocity: the true one from the truth's exact parabolas (central differences)
-    v_true = np.gradient(truth["y_px"].to_numpy()) * mpp * truth.attrs["fps"]
+    # velocity: the true one from the truth's exact parabolas (central differences), in
+    # the true scale (the column's error holds the scale's)
+    v_true = np.gradient(truth["y_px"].to_numpy()) * truth.attrs["m_per_px"] * truth.attrs["fps"]
     z = (d["v_m_s"].to_numpy() - v_true) / d["v_err_m_s"].to_numpy()
     inner = (t > -0.04) & (t < -0.005) | (t > 0.01) & (t < 0.15)
     rms = float(np.sqrt(np.nanmean(z[inner & found] ** 2)))

@@ -16,6 +16,7 @@ from tracking import (
     scale_from_radii,
 )
 from tracking.artificial import random_scene, true_surface_px
+from tracking.calibrate import DIAMETER_BIAS_PX
 from tracking.kinematics import POSITION_BIAS_PX, gravity_angle
 
 
@@ -552,6 +553,14 @@ def test_savgol_does_not_smooth_across_impact():
 def test_scale_from_radii():
     s = scale_from_radii([20.0, 20.1, 19.9], diameter_m=0.04)
     assert s.m_per_px == pytest.approx(0.001)
+    # the diameter's error: the median's and the bias common to every frame, which no
+    # number of frames averages away
+    radii = 20.0 + np.random.default_rng(3).normal(0, 0.01, 4000)
+    s = scale_from_radii(radii, diameter_m=0.04)
+    stat = 2 * 1.2533 * np.std(radii) / np.sqrt(len(radii))
+    assert s.diameter_px_err == pytest.approx(np.hypot(stat, DIAMETER_BIAS_PX))
+    assert s.m_per_px_err / s.m_per_px == pytest.approx(s.diameter_px_err / s.diameter_px)
+    assert DIAMETER_BIAS_PX / 40 < s.m_per_px_err / s.m_per_px < 1.01 * DIAMETER_BIAS_PX / 40
     s = scale_from_radii([20.0], diameter_m=0.04, px_per_cm=10.0)
     assert s.m_per_px == pytest.approx(0.001) and s.source == "px_per_cm"
 
