@@ -71,9 +71,10 @@ class Gravity:
 
 
 POSITION_BIAS_PX = 0.005
-"""Smooth bias of the centre over a fall, px, that the residuals of a fit do not show (the
-refinement's pixel phase and the backdrop drifting along the path): it enters the errors of
-gravity's direction (:func:`gravity_angle`)."""
+"""Least smooth bias of the centre over a fall, px, that the residuals of a fit do not show
+(the refinement's pixel phase, the backdrop and the light drifting along the path): it
+enters the errors of gravity's direction (:func:`gravity_angle`), with the positions' own
+scatter where that is larger."""
 
 
 def gravity_angle(frames, x_px, y_px, *, min_points=8, acceleration_err_deg=0.25,
@@ -92,8 +93,9 @@ def gravity_angle(frames, x_px, y_px, *, min_points=8, acceleration_err_deg=0.25
         The acceleration's direction is used when its standard error is below
         this, degrees; otherwise the path's.
     bias_px : float
-        A smooth bias of the positions over the fall that the fits' residuals
-        do not show, px; both errors hold it (Notes).
+        The least smooth bias of the positions over the fall that the fits'
+        residuals do not show, px; both errors hold it, or the positions'
+        scatter about the fit where that is larger (Notes).
 
     Returns
     -------
@@ -109,15 +111,21 @@ def gravity_angle(frames, x_px, y_px, *, min_points=8, acceleration_err_deg=0.25
     Both are reported.
 
     Each error is the fit's, from its residuals, and a bias's: a position
-    off by ``bias_px`` in a way that changes smoothly over the fall moves
-    the path's direction by ``bias_px / L`` (``L`` the path's length, px)
-    and the acceleration's by ``bias_px / D``, with ``D = c_2 (n / 2)^2``
-    the parabola's sagitta over the ``n`` frames' span (how far the fall
-    departs from uniform motion, px). The residuals alone stated the
-    acceleration's direction too precisely: on footage drawn by Agg
-    (``benchmarks/agg_footage.py``, seeds 0-239) it was more than twice its
-    error off in 16% of the draws, up to 0.36 degree against 0.13 stated;
-    with the bias of 0.005 px, in 1%.
+    off by ``b`` px in a way that changes smoothly over the fall moves the
+    path's direction by ``b / L`` (``L`` the path's length, px) and the
+    acceleration's by ``b / D``, with ``D = c_2 (n / 2)^2`` the parabola's
+    sagitta over the ``n`` frames' span (how far the fall departs from
+    uniform motion, px). ``b`` is ``bias_px`` and the positions' scatter
+    about the fit (each axis its own) together: what moves one frame's
+    centre, the noise in the levels that set its edge and the backdrop's
+    model, is partly shared by its neighbours along the path. The residuals
+    alone stated the acceleration's direction too precisely: on footage
+    drawn by Agg (``benchmarks/agg_footage.py``, seeds 0-239) it was more
+    than twice its error off in 16% of the draws, up to 0.36 degree against
+    0.13 stated; with 0.005 px, in 1%, but on a held-out draw with noise
+    (seed 3221: a scatter of 0.02 px, a sagitta of 3.5 px) 0.39 degree off
+    against 0.10, which put its impact 2.45 frames late with nothing said;
+    with the scatter too, in none of those 240 nor of 300 robustness draws.
     """
     k = np.asarray(frames, float)
     x = np.asarray(x_px, float)
@@ -134,11 +142,11 @@ def gravity_angle(frames, x_px, y_px, *, min_points=8, acceleration_err_deg=0.25
     inv = np.linalg.inv(A.T @ A)
     # the fit's error of each quadratic coefficient, and the bias's: b px bent over the
     # span's half (n / 2 frames) as a parabola is a coefficient of b / (n / 2)^2
-    bias_c2 = bias_px / max(float(np.ptp(k)) / 2.0, 1.0) ** 2
-    sx = math.hypot(math.sqrt(max(float(rx[0]) if len(rx) else 0.0, 1e-12) / dof * inv[2, 2]),
-                    bias_c2)
-    sy = math.hypot(math.sqrt(max(float(ry[0]) if len(ry) else 0.0, 1e-12) / dof * inv[2, 2]),
-                    bias_c2)
+    half2 = max(float(np.ptp(k)) / 2.0, 1.0) ** 2
+    scatter_x = math.sqrt(max(float(rx[0]) if len(rx) else 0.0, 1e-12) / dof)
+    scatter_y = math.sqrt(max(float(ry[0]) if len(ry) else 0.0, 1e-12) / dof)
+    sx = math.hypot(scatter_x * math.sqrt(inv[2, 2]), math.hypot(bias_px, scatter_x) / half2)
+    sy = math.hypot(scatter_y * math.sqrt(inv[2, 2]), math.hypot(bias_px, scatter_y) / half2)
     ax, ay = float(cx[2]), float(cy[2])
     acc = math.degrees(math.atan2(ax, ay))
     acc_err = math.degrees(math.hypot(ay * sx, ax * sy) / max(ax * ax + ay * ay, 1e-30))
@@ -151,7 +159,8 @@ def gravity_angle(frames, x_px, y_px, *, min_points=8, acceleration_err_deg=0.25
     path = math.degrees(math.atan2(ux, uy))
     spread = float(sv[1]) / math.sqrt(max(len(k) - 2, 1))
     length = max(float(np.ptp(pts @ vt[0])), 1e-9)
-    path_err = math.degrees(math.hypot(spread * math.sqrt(12.0 / len(k)), bias_px) / length)
+    path_err = math.degrees(math.hypot(spread * math.sqrt(12.0 / len(k)),
+                                       math.hypot(bias_px, spread)) / length)
     if acc_err < acceleration_err_deg:
         angle, err, source = acc, acc_err, "acceleration"
     else:

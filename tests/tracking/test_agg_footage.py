@@ -260,6 +260,28 @@ def test_gravity_from_a_short_fall_is_taken_from_its_path():
     assert abs(given.meta["impact_frame"] - result.meta["impact_frame"]) < 0.1
 
 
+def test_gravity_from_a_noisy_fall_holds_the_noise_as_a_bias():
+    """Held-out seed 3221 (1016 x 576 at 16 px/cm and 7599 fps, no bed, 12 bits with
+    noise, turned 2.0 degrees): the centre scatters by 0.02 px a frame in x, and over
+    319 frames the parabola departs from uniform motion by 3.5 px. The acceleration's
+    direction came out 0.39 degree off, stated to 0.10 (its bias taken as 0.005 px),
+    and through the 200 px lever put the impact 2.45 frames late against a tolerance of
+    1.8, written with nothing said. With the scatter taken as a bias too it is stated to
+    0.35, the path's direction is used, and the impact meets its target."""
+    drop = af.draw(3221)
+    frames, truth, info = af.render_drop(drop)
+    assert not drop.bed and drop.noise > 3
+    result = _track(frames, drop, surface_y_px=info["surface_y_px"])
+    assert result.ok, result.reason
+    rot = result.meta["rotation"]
+    assert rot["source"] == "path" and rot["acceleration_err_deg"] > 0.25, rot
+    assert abs(rot["angle_deg"] - drop.rotation_deg) < 2 * rot["angle_err_deg"], rot
+    r = af.judge(result, truth[["x_px", "y_px"]].to_numpy(), truth["in_view"].to_numpy(),
+                 v0=drop.v0_m_s, impact_frame=info["impact_frame"], m_per_px=drop.m_per_px,
+                 fps=drop.fps, target=drop.target)
+    assert af.outcome(r) == "meets all", r
+
+
 def test_free_fall_clearance_from_the_grains_under_the_disk():
     """Seed 1169 (30 px/cm, 8122 fps, a disk 132 px across falling 0.77 px a frame onto a
     bed 9.1 px rough): counted clear of the bed by twice the roughness, 8 frames of free

@@ -472,13 +472,24 @@ def test_gravity_angle_of_a_turned_drop_and_of_a_throw():
     assert abs(g.path_deg + 1.3) > 0.5
 
 
+def _residual_only_angle_err(k, x, y):
+    """The acceleration's direction's error from the fits' residuals alone, degrees."""
+    kc = k - k.mean()
+    a = np.column_stack([np.ones_like(kc), kc, kc * kc])
+    inv22 = np.linalg.inv(a.T @ a)[2, 2]
+    (cx, rx), (cy, ry) = (np.linalg.lstsq(a, v, rcond=None)[:2] for v in (x, y))
+    sx, sy = (np.sqrt(max(float(r[0]) if len(r) else 0.0, 1e-12) / (len(k) - 3) * inv22)
+              for r in (rx, ry))
+    return np.degrees(np.hypot(cy[2] * sx, cx[2] * sy) / (cx[2] ** 2 + cy[2] ** 2))
+
+
 def test_gravity_angle_errors_hold_a_smooth_bias_of_the_positions():
     """Random falls (8-400 frames, turned by up to 3 degrees, some thrown sideways), each
-    position with noise and a bias that changes smoothly along the fall (a random mix of
-    Legendre polynomials up to the third order, at most the bias allowed for): the
-    acceleration's direction lies within twice its stated error in at least 95% of them.
-    The fits' residuals alone do not see such a bias, and state the direction too
-    precisely (the same falls with no bias allowed for)."""
+    position with noise (none, or 0.001-0.05 px) and a bias that changes smoothly along
+    the fall (a random mix of Legendre polynomials up to the third order, at most the
+    bias allowed for: the larger of POSITION_BIAS_PX and the noise): the acceleration's
+    direction lies within twice its stated error in at least 95% of them. The fits'
+    residuals alone do not see such a bias, and state the direction too precisely."""
     rng = np.random.default_rng(20261225)
     miss, miss_bare, n = 0, 0, 300
     for _ in range(n):
@@ -489,16 +500,16 @@ def test_gravity_angle_errors_hold_a_smooth_bias_of_the_positions():
         lateral = rng.choice([0.0, rng.normal(0, 0.02)]) * c2 * frames
         k, x, y = _turned_fall(angle, frames, c2, lateral=lateral, v_in=rng.uniform(0, 50) * c2)
         u = np.linspace(-1, 1, frames)
+        noise = rng.choice([0.0, rng.uniform(0.001, 0.05)])
         for pos in (x, y):
             shape = np.polynomial.legendre.legval(u, np.r_[0.0, rng.uniform(-1, 1, 3)])
-            pos += POSITION_BIAS_PX * rng.uniform(0.2, 1.0) * shape / np.abs(shape).max()
-            pos += rng.normal(0, rng.choice([0.0, rng.uniform(0.001, 0.05)]), frames)
+            bias = max(POSITION_BIAS_PX, noise) * rng.uniform(0.2, 1.0)
+            pos += bias * shape / np.abs(shape).max() + rng.normal(0, noise, frames)
         g = gravity_angle(k, x, y)
         miss += abs(g.acceleration_deg - angle) > 2 * g.acceleration_err_deg
-        bare = gravity_angle(k, x, y, bias_px=0.0)
-        miss_bare += abs(bare.acceleration_deg - angle) > 2 * bare.acceleration_err_deg
+        miss_bare += abs(g.acceleration_deg - angle) > 2 * _residual_only_angle_err(k, x, y)
     assert miss <= 0.05 * n, f"{miss} of {n} beyond twice the stated error"
-    assert miss_bare > 0.2 * n
+    assert miss_bare > 0.2 * n, miss_bare
 
 
 def test_pivot_shift_and_lever_of_gravitys_direction():
