@@ -277,6 +277,9 @@ def analyse(tracker, source, opts, fps, fps_source, name, warn):
             ff_all = fit_free_fall(frames[found], bottom[found], surface_y_px=surface_v)
             if not ff_all and "never reaches" not in ff_all.reason:
                 ff = ff_all
+        if "does not reach the surface" in ff.reason:
+            return pos, meta, None, _short_of_surface(ff, frames[fit_rows], bottom[fit_rows],
+                                                     surface_v)
         return pos, meta, None, ff.reason
     g_px = ff.g_px_per_frame2
     g_fit = g_px * mpp * fps**2
@@ -614,6 +617,23 @@ where the projectile meets the bed before the impact's instant is warned of
 _BOTTOM_PX = 0.05
 """Error of the projectile's bottom row common to every frame, px: what the refinement of
 a disk's circle leaves on clean footage (:func:`analyse`)."""
+
+
+def _short_of_surface(ff, frames, bottom, surface_v):
+    """The reason of a free fall that does not reach the surface row in time, with how far
+    short of it the fall fitted above it stands where the bottom first reaches it."""
+    reached = np.isfinite(bottom) & (bottom >= surface_v)
+    k_in = float(frames[np.argmax(reached)])
+    x = k_in - ff.k_ref
+    short = surface_v - float(ff.coef[0] + ff.coef[1] * x + ff.coef[2] * x * x)
+    said = (f"where the bottom first reaches the surface row (frame {k_in:g}) the free fall "
+            f"fitted to the {len(ff.frames)} frames above it is {short:.2f} px short of it"
+            if short > 0 else f"the free fall fitted to the {len(ff.frames)} frames above "
+            "the surface row turns back before it")
+    return (f"{ff.reason.split(';')[0]}: {said}; the projectile was lost near impact, or "
+            "its bottom reads deep as it nears the grains (the frames within the clearance "
+            "are not fitted), or the surface row is off along gravity's direction "
+            "(--surface-y-px, --rotation-deg)")
 
 
 def _lever_err(surf, grav, x_meets, radius):

@@ -1,5 +1,6 @@
 """The pieces on analytic cases: refinement, surface, free-fall fit, derivatives."""
 
+import re
 from dataclasses import replace
 
 import numpy as np
@@ -439,6 +440,26 @@ def test_free_fall_fails_when_the_bed_is_never_reached():
     k = np.arange(30)
     ff = fit_free_fall(k, 50 + 2.0 * k, surface_y_px=300.0)
     assert not ff and "never reaches the bed" in ff.reason
+
+
+def test_free_fall_that_misses_the_surface_says_by_how_much():
+    """A slow fall (0.2 px a frame) whose bottom reaches the surface row a pixel ahead of
+    its free fall (lost near impact, or a surface row off): the reason names the frame
+    and how far short the fit stands, and the two options that set the row."""
+    k = np.arange(80)
+    bottom = 100.0 + 0.2 * k + 0.0005 * k * k
+    bottom[k >= 70] += 1.0  # the last frames a pixel ahead
+    from tracking._analysis import _short_of_surface
+
+    surface = bottom[70] - 0.1
+    ff = fit_free_fall(k, bottom, surface_y_px=surface, guard_px=2.0)
+    assert not ff and "does not reach the surface" in ff.reason
+    reason = _short_of_surface(ff, k, bottom, surface)
+    m = re.search(r"frame (\d+)\) the free fall fitted to the (\d+) frames above it is "
+                  r"([0-9.]+) px short", reason)
+    assert m, reason
+    assert int(m[1]) == 70 and 0.7 < float(m[3]) < 1.0
+    assert "--surface-y-px" in reason and "--rotation-deg" in reason
 
 
 def _turned_fall(angle_deg, n, c2, *, lateral=0.0, v_in=0.0):
