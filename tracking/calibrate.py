@@ -733,7 +733,7 @@ class Scale:
 DIAMETER_BIAS_PX = 0.03
 """Error of the disk's measured diameter, px, common to every frame and so not in the
 scatter of the frames' radii: what the area of the edge's coverage leaves (measured on
-benchmark draws with the code at 5cd01b2, the diameter off by 0.002-0.005 px at the median
+benchmark draws with the code at 5cd01b2, the diameter off by 0.001-0.005 px at the median
 without compression, 0.02 px with JPEG, at most 0.09 px)."""
 
 
