@@ -341,3 +341,21 @@ def test_the_impacts_error_holds_gravitys_direction():
     lever = m["depth_errors"]["gravity_lever_px"]
     arm = abs(truth["x_px"].to_numpy()[round(info["impact_frame"])] - (drop.width - 1) / 2)
     assert lever == pytest.approx(arm * math.radians(rot["angle_err_deg"]), rel=0.05)
+
+
+def test_a_short_fall_whose_g_misses_names_a_bias_of_the_centre_too():
+    """Held-out seed 4042: a disk 78 px across entering a frame 312 rows tall at 896 fps,
+    blurred over 0.77 of each frame; over the 12 frames of free fall its parabola departs
+    from uniform motion by 0.3 px, its centres are 0.05 px off and bending, and g comes
+    out 20% low at the right rate. The run stops (g cannot check the rate), and the reason
+    names, beside the rate that would give 9.81 m/s^2, the bias of the centre that would
+    give this g."""
+    drop = af.draw(4042)
+    frames, truth, info = af.render_drop(drop)
+    result = _track(frames, drop, surface_y_px=info["surface_y_px"])
+    assert not result.ok
+    assert "would give 9.81" in result.reason, result.reason
+    m = re.search(r"departs from uniform motion by only ([0-9.]+) px, and a bias of "
+                  r"([0-9.]+) px", result.reason)
+    assert m, result.reason
+    assert 0.2 < float(m[1]) < 0.5 and 0.03 < float(m[2]) < 0.1
