@@ -286,7 +286,7 @@ def analyse(tracker, source, opts, fps, fps_source, name, warn):
     g_err = ff.g_px_per_frame2_err * mpp * fps**2
     meta.update(g_fit_m_s2=g_fit, g_fit_err_m_s2=g_err)
     reason = _check_g(g_fit, g_err, fps, fps_source, opts, mpp, clipped=clipped,
-                      span_frames=float(np.ptp(ff.frames)))
+                      fitted=ff.frames)
     if reason:
         return pos, meta, None, f"{name}: {reason}"
     if (clipped and scale.source == "diameter"
@@ -728,12 +728,12 @@ def _not_falling(pos, found, tracker, name):
     return ""
 
 
-def _check_g(g_fit, g_err, fps, fps_source, opts, mpp, clipped=False, span_frames=0.0):
+def _check_g(g_fit, g_err, fps, fps_source, opts, mpp, clipped=False, fitted=()):
     """The reason the free fall's g rules the run out, or ''. ``clipped``: a level beside
     the projectile's edge is clipped (:data:`MAX_CLIPPED`), whose bias differs between the
     disk's sides where the light changes along the path, and bends it (overexposed draw
-    22035: 0.05 px over a 24 ms fall, g 9% low). ``span_frames``: the frames the fit
-    spans; over a short one the reason also says how small a smooth bias of the centre
+    22035: 0.05 px over a 24 ms fall, g 9% low). ``fitted``: the frames the fit used;
+    over a short span of them the reason also says how small a smooth bias of the centre
     would bend the fall as much (held-out agg_footage seed 4042, a blurred disk over 10
     frames: the centres 0.05 px off and bending, g 20% low at the right rate)."""
     off = abs(g_fit / G_M_S2 - 1)
@@ -753,11 +753,11 @@ def _check_g(g_fit, g_err, fps, fps_source, opts, mpp, clipped=False, span_frame
     # the smooth bias of the centre, px, that bends a fall over the span's half as much: a
     # fall whose parabola departs from uniform motion by under a pixel is bent by a few
     # hundredths of one
-    half2 = (span_frames / 2.0) ** 2
+    half2 = (float(np.ptp(fitted)) / 2.0) ** 2 if len(fitted) else 0.0
     sagitta = 0.5 * G_M_S2 / (mpp * fps**2) * half2
     bias = 0.5 * abs(g_fit - G_M_S2) / (mpp * fps**2) * half2
     if 0.0 < sagitta < 1.0:
-        clip += (f", or a bias of the centre: over the {span_frames + 1:.0f} frames fitted "
+        clip += (f", or a bias of the centre: over the {len(fitted)} frames fitted "
                  f"the fall departs from uniform motion by only {sagitta:.2f} px, and a "
                  f"bias of {bias:.2f} px bending along it gives this g (motion blur, or "
                  "light changing along the path; a recording that starts earlier gives "
